@@ -1,2 +1,9 @@
 pub mod error;
 pub mod geometry;
+pub mod graph;
+pub mod normalize;
+pub mod refine;
+pub mod regions;
+pub mod skeleton;
+pub mod slice;
+pub mod voxel;

@@ -1,0 +1,282 @@
+//! From regions to a labelled curve skeleton (§4.2 labels, §4.3 connection).
+//!
+//! The regions of the geodesic layers form a tree rooted at the torso's deepest
+//! point. Short side branches (fingers, noise) are pruned; the five longest
+//! extremities remain. The topology then names them without any assumption about the
+//! input's axes: the head is the extremity nearest the root along the body, the legs
+//! are the two farthest from the head along the skeleton, the arms the other two.
+
+use crate::regions::Region;
+use glam::Vec3;
+
+/// Body part of a skeleton node: the paper's torso "M" and limbs "N", named.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Part {
+    Torso,
+    Head,
+    Arm,
+    Leg,
+}
+
+/// A chain of region indices from the body outwards.
+#[derive(Clone, Debug)]
+pub struct RegionChain {
+    pub part: Part,
+    /// Region indices; `regions[0]` is the branch's junction with the body (for limbs
+    /// and the head) or the pelvis end (for the torso).
+    pub regions: Vec<usize>,
+}
+
+/// The region tree after pruning, with the five extremities named.
+#[derive(Clone, Debug)]
+pub struct Topology {
+    pub root: usize,
+    pub torso: RegionChain,
+    pub head: RegionChain,
+    pub arms: [RegionChain; 2],
+    pub legs: [RegionChain; 2],
+}
+
+/// Why a shape is not a human: too few limbs, or none at all.
+#[derive(Debug, Clone)]
+pub struct NotHuman(pub String);
+
+fn path_to_root(regions: &[Region], mut r: usize) -> Vec<usize> {
+    let mut p = vec![r];
+    while let Some(q) = regions[r].parent {
+        p.push(q);
+        r = q;
+        if p.len() > regions.len() {
+            break; // a cycle would be a bug; never loop forever
+        }
+    }
+    p
+}
+
+/// The extremities of the region tree once branches shorter than `min_branch` are
+/// pruned, reduced to the `keep` longest. Returns leaf regions.
+pub fn extremities(regions: &[Region], root: usize, min_branch: f32, keep: usize) -> Vec<usize> {
+    let n = regions.len();
+    let mut children: Vec<Vec<usize>> = vec![Vec::new(); n];
+    for (i, r) in regions.iter().enumerate() {
+        if let Some(p) = r.parent {
+            children[p].push(i);
+        }
+    }
+    // reach: the largest height in each subtree (children before parents).
+    let mut order: Vec<usize> = (0..n).collect();
+    order.sort_by(|&a, &b| regions[b].min_height.total_cmp(&regions[a].min_height));
+    let mut reach: Vec<f32> = regions.iter().map(|r| r.min_height).collect();
+    for &r in &order {
+        if let Some(p) = regions[r].parent {
+            reach[p] = reach[p].max(reach[r]);
+        }
+    }
+    let mut alive = vec![false; n];
+    // Walk down from the root, keeping children whose subtree reaches far enough.
+    let mut stack = vec![root];
+    alive[root] = true;
+    while let Some(r) = stack.pop() {
+        let base = regions[r].min_height;
+        let best = children[r].iter().map(|&c| reach[c]).fold(f32::NEG_INFINITY, f32::max);
+        for &c in &children[r] {
+            if reach[c] - base >= min_branch || reach[c] == best {
+                alive[c] = true;
+                stack.push(c);
+            }
+        }
+    }
+    let live_children = |r: usize, alive: &[bool]| children[r].iter().filter(|&&c| alive[c]).count();
+    let mut leaves: Vec<usize> = (0..n).filter(|&r| alive[r] && live_children(r, &alive) == 0).collect();
+    // Too many: drop the extremity with the shortest branch until `keep` remain.
+    while leaves.len() > keep {
+        let branch_len = |leaf: usize, alive: &[bool]| {
+            let mut r = leaf;
+            while let Some(p) = regions[r].parent {
+                if live_children(p, alive) > 1 || p == root {
+                    return regions[leaf].min_height - regions[p].min_height;
+                }
+                r = p;
+            }
+            regions[leaf].min_height
+        };
+        let (k, &leaf) = leaves
+            .iter()
+            .enumerate()
+            .min_by(|a, b| branch_len(*a.1, &alive).total_cmp(&branch_len(*b.1, &alive)))
+            .expect("non-empty");
+        // Kill the branch up to its junction.
+        let mut r = leaf;
+        loop {
+            alive[r] = false;
+            match regions[r].parent {
+                Some(p) if live_children(p, &alive) == 0 && p != root => r = p,
+                _ => break,
+            }
+        }
+        leaves.remove(k);
+        leaves = (0..n).filter(|&r| alive[r] && live_children(r, &alive) == 0).collect();
+    }
+    leaves
+}
+
+fn chain_length(regions: &[Region], path: &[usize]) -> f32 {
+    path.windows(2).map(|w| (regions[w[0]].centre - regions[w[1]].centre).length()).sum()
+}
+
+/// Path from `a` to `b` through the tree (a first).
+fn tree_path(regions: &[Region], a: usize, b: usize) -> Vec<usize> {
+    let pa = path_to_root(regions, a);
+    let pb = path_to_root(regions, b);
+    let mut ia = pa.len();
+    let mut ib = pb.len();
+    while ia > 0 && ib > 0 && pa[ia - 1] == pb[ib - 1] {
+        ia -= 1;
+        ib -= 1;
+    }
+    // pa[ia] == pb[ib] is the lowest common ancestor
+    let mut path: Vec<usize> = pa[..=ia.min(pa.len() - 1)].to_vec();
+    path.extend(pb[..ib].iter().rev());
+    path
+}
+
+/// Names the five extremities and cuts the tree into torso, head, arm and leg chains.
+pub fn identify(regions: &[Region], root: usize, leaves: &[usize]) -> Result<Topology, NotHuman> {
+    if leaves.len() < 5 {
+        return Err(NotHuman(format!(
+            "found {} extremities, a human has five (head, two hands, two feet)",
+            leaves.len()
+        )));
+    }
+    // The head is the extremity closest to the torso's deepest point along the body.
+    let head = *leaves
+        .iter()
+        .min_by(|a, b| regions[**a].min_height.total_cmp(&regions[**b].min_height))
+        .expect("five leaves");
+    let mut others: Vec<(f32, usize)> = leaves
+        .iter()
+        .filter(|&&l| l != head)
+        .map(|&l| (chain_length(regions, &tree_path(regions, head, l)), l))
+        .collect();
+    others.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let arms = [others[0].1, others[1].1];
+    let legs = [others[2].1, others[3].1];
+
+    // Pelvis junction: where the legs meet. Neck junction: the higher of the places
+    // where an arm leaves the path to the head.
+    let leg_path = tree_path(regions, legs[0], legs[1]);
+    let pelvis = lca(regions, legs[0], legs[1]);
+    let _ = leg_path;
+    let head_path = path_to_root(regions, head);
+    let pos_on_head_path = |r: usize| head_path.iter().position(|&x| x == r);
+    let arm_junctions = arms.map(|a| lca(regions, a, head));
+    let neck = *arm_junctions
+        .iter()
+        .min_by_key(|&&j| pos_on_head_path(j).unwrap_or(usize::MAX))
+        .expect("two arms");
+
+    let torso = RegionChain { part: Part::Torso, regions: tree_path(regions, pelvis, neck) };
+    let head_chain = RegionChain { part: Part::Head, regions: tree_path(regions, neck, head) };
+    let arm_chain = |i: usize| RegionChain { part: Part::Arm, regions: tree_path(regions, arm_junctions[i], arms[i]) };
+    let leg_chain = |i: usize| RegionChain { part: Part::Leg, regions: tree_path(regions, pelvis, legs[i]) };
+    Ok(Topology { root, torso, head: head_chain, arms: [arm_chain(0), arm_chain(1)], legs: [leg_chain(0), leg_chain(1)] })
+}
+
+fn lca(regions: &[Region], a: usize, b: usize) -> usize {
+    let pa = path_to_root(regions, a);
+    let pb = path_to_root(regions, b);
+    let mut ia = pa.len();
+    let mut ib = pb.len();
+    while ia > 0 && ib > 0 && pa[ia - 1] == pb[ib - 1] {
+        ia -= 1;
+        ib -= 1;
+    }
+    pa[ia.min(pa.len() - 1)]
+}
+
+/// A point of the curve skeleton.
+#[derive(Clone, Debug)]
+pub struct SkeletonNode {
+    pub position: Vec3,
+    pub part: Part,
+    /// Local radius of the body around the node (from the region's area).
+    pub radius: f32,
+}
+
+/// A chain of node indices from the body outwards.
+#[derive(Clone, Debug)]
+pub struct Chain {
+    pub part: Part,
+    pub nodes: Vec<usize>,
+}
+
+/// The curve skeleton: a tree of nodes, cut into the six chains of a human.
+#[derive(Clone, Debug)]
+pub struct CurveSkeleton {
+    pub nodes: Vec<SkeletonNode>,
+    pub edges: Vec<[usize; 2]>,
+    /// torso (pelvis → neck), head (neck → top), arms (shoulder → hand), legs (pelvis → foot).
+    pub torso: Chain,
+    pub head: Chain,
+    pub arms: [Chain; 2],
+    pub legs: [Chain; 2],
+}
+
+impl CurveSkeleton {
+    pub fn degree(&self) -> Vec<usize> {
+        let mut d = vec![0; self.nodes.len()];
+        for e in &self.edges {
+            d[e[0]] += 1;
+            d[e[1]] += 1;
+        }
+        d
+    }
+    pub fn chains(&self) -> [&Chain; 6] {
+        [&self.torso, &self.head, &self.arms[0], &self.arms[1], &self.legs[0], &self.legs[1]]
+    }
+    pub fn chain_points(&self, c: &Chain) -> Vec<Vec3> {
+        c.nodes.iter().map(|&i| self.nodes[i].position).collect()
+    }
+    /// Rebuilds the edge list from the chains (consecutive nodes are joined).
+    pub fn rebuild_edges(&mut self) {
+        let mut edges: Vec<[usize; 2]> = Vec::new();
+        for c in self.chains() {
+            for w in c.nodes.windows(2) {
+                let e = [w[0].min(w[1]), w[0].max(w[1])];
+                if w[0] != w[1] && !edges.contains(&e) {
+                    edges.push(e);
+                }
+            }
+        }
+        self.edges = edges;
+    }
+    /// Number of ends (degree-1 nodes).
+    pub fn end_count(&self) -> usize {
+        self.degree().iter().filter(|&&d| d == 1).count()
+    }
+    /// True when the node graph is a tree (connected, |E| = |V| − 1 over used nodes).
+    pub fn is_tree(&self) -> bool {
+        let used: Vec<bool> = self.degree().iter().map(|&d| d > 0).collect();
+        let nv = used.iter().filter(|&&u| u).count();
+        if nv == 0 || self.edges.len() + 1 != nv {
+            return false;
+        }
+        // connectivity by union-find
+        let mut parent: Vec<usize> = (0..self.nodes.len()).collect();
+        fn find(p: &mut [usize], mut x: usize) -> usize {
+            while p[x] != x {
+                p[x] = p[p[x]];
+                x = p[x];
+            }
+            x
+        }
+        for e in &self.edges {
+            let (a, b) = (find(&mut parent, e[0]), find(&mut parent, e[1]));
+            parent[a] = b;
+        }
+        let roots: std::collections::HashSet<usize> =
+            (0..self.nodes.len()).filter(|&i| used[i]).map(|i| find(&mut parent, i)).collect();
+        roots.len() == 1
+    }
+}

@@ -1,0 +1,309 @@
+//! Skeleton connection and optimisation (§4.3 connection, §4.4 refinement).
+//!
+//! From the named region chains: skeleton candidates outside the body are removed;
+//! each branch is joined to the torso at the connection point chosen by the angle
+//! rule (eqs. 3–7) with the growing search range d + kξ; nearby bifurcation points
+//! are merged (Fig. 16); the joining lines are centralised with interpolation points
+//! (Table 2); chains are smoothed.
+
+use crate::graph::{Chain, CurveSkeleton, Part, RegionChain, SkeletonNode, Topology};
+use crate::regions::{l1_median, Region};
+use crate::voxel::Grid;
+use glam::{IVec3, Vec3};
+
+/// Parameters of the connection and refinement steps, in model units.
+#[derive(Clone, Copy, Debug)]
+pub struct RefineParams {
+    /// Initial search distance d of the connection rule.
+    pub search_distance: f32,
+    /// Search step ξ.
+    pub search_step: f32,
+    /// Bifurcation points closer than this are merged.
+    pub merge_distance: f32,
+    /// Interpolation points m per joining line (Table 2).
+    pub interpolation_points: usize,
+    /// Thickness of the band used to centre an interpolation point.
+    pub band: f32,
+    /// Laplacian smoothing passes over each chain.
+    pub smoothing: usize,
+}
+
+/// Is `p` inside the solid body? The 3-D form of the winding-number test of §4.3:
+/// on a voxelised layer, a centre is inside its region's contour exactly when its
+/// cell is a cell of the body.
+pub fn inside(grid: &Grid, solid: &[bool], p: Vec3) -> bool {
+    grid.cell_of(p).is_some_and(|c| solid[grid.index(c)])
+}
+
+/// Keeps the skeleton candidates whose centre lies inside the body; the chain's
+/// first region (its junction) is always kept so the chains stay joined.
+pub fn remove_outside(regions: &[Region], chain: &RegionChain, grid: &Grid, solid: &[bool]) -> Vec<usize> {
+    chain
+        .regions
+        .iter()
+        .enumerate()
+        .filter(|(k, &r)| *k == 0 || *k + 1 == chain.regions.len() || inside(grid, solid, regions[r].centre))
+        .map(|(_, &r)| r)
+        .collect()
+}
+
+/// The connection point on the main part for a branch (eqs. 3–7). `q` is the branch's
+/// connection point, `q2` the next point of the same branch (q' in the paper). The
+/// search point p = q + (d + kξ)·(q − q')/|q − q'| lies on the branch's extension into
+/// the body; among the main-part points within the range d + kξ of q, the one whose
+/// direction from q makes the smallest angle with q→p is chosen. The range grows by ξ
+/// until a candidate is found.
+pub fn connection_point(q: Vec3, q2: Vec3, main: &[Vec3], d: f32, xi: f32) -> Option<usize> {
+    let dir = (q - q2).normalize_or_zero();
+    if main.is_empty() {
+        return None;
+    }
+    for k in 0..10_000 {
+        let range = d + k as f32 * xi;
+        let p = q + dir * range;
+        let qp = p - q;
+        let mut best: Option<(f32, usize)> = None;
+        for (i, m) in main.iter().enumerate() {
+            let qm = *m - q;
+            let len = qm.length();
+            if len > range {
+                continue;
+            }
+            // angle between q→p_i and q→p (eqs. 3, 4)
+            let cos = if len < 1e-9 { 1.0 } else { qm.dot(qp) / (len * qp.length().max(1e-12)) };
+            let angle = cos.clamp(-1.0, 1.0).acos();
+            if best.is_none_or(|(a, _)| angle < a) {
+                best = Some((angle, i));
+            }
+        }
+        if let Some((_, i)) = best {
+            return Some(i);
+        }
+        if xi <= 0.0 {
+            break;
+        }
+    }
+    None
+}
+
+/// The centre of the body's cross-section through `q` perpendicular to `dir`: the L1
+/// median of the connected band of solid cells around q (Table 2, lines 9–11).
+pub fn section_centre(grid: &Grid, solid: &[bool], q: Vec3, dir: Vec3, band: f32, max_radius: f32) -> Option<Vec3> {
+    let dir = dir.normalize_or_zero();
+    if dir == Vec3::ZERO {
+        return None;
+    }
+    let r_cells = (max_radius / grid.size).ceil() as i32 + 1;
+    let c0 = ((q - grid.origin) / grid.size).floor().as_ivec3();
+    let w = 2 * r_cells + 1;
+    let mut in_band = vec![false; (w * w * w) as usize];
+    let local = |d: IVec3| ((d.x + r_cells) + w * ((d.y + r_cells) + w * (d.z + r_cells))) as usize;
+    let mut seed: Option<(f32, IVec3)> = None;
+    for dz in -r_cells..=r_cells {
+        for dy in -r_cells..=r_cells {
+            for dx in -r_cells..=r_cells {
+                let d = IVec3::new(dx, dy, dz);
+                let c = c0 + d;
+                if !grid.contains(c) || !solid[grid.index(c)] {
+                    continue;
+                }
+                let v = grid.centre(c) - q;
+                if v.dot(dir).abs() > band * 0.5 || v.length() > max_radius {
+                    continue;
+                }
+                in_band[local(d)] = true;
+                let dist = v.length();
+                if seed.is_none_or(|(s, _)| dist < s) {
+                    seed = Some((dist, d));
+                }
+            }
+        }
+    }
+    let (_, s) = seed?;
+    // grid growth from the seed within the band
+    let mut seen = vec![false; in_band.len()];
+    let mut stack = vec![s];
+    seen[local(s)] = true;
+    let mut pts = Vec::new();
+    while let Some(d) = stack.pop() {
+        pts.push(grid.centre(c0 + d));
+        for (o, _) in crate::voxel::neighbours26() {
+            let e = d + o;
+            if e.abs().max_element() > r_cells {
+                continue;
+            }
+            let li = local(e);
+            if in_band[li] && !seen[li] {
+                seen[li] = true;
+                stack.push(e);
+            }
+        }
+    }
+    Some(l1_median(&pts))
+}
+
+fn smooth(points: &mut [Vec3], passes: usize) {
+    for _ in 0..passes {
+        if points.len() < 3 {
+            return;
+        }
+        let prev = points.to_vec();
+        for i in 1..points.len() - 1 {
+            points[i] = prev[i] * 0.5 + (prev[i - 1] + prev[i + 1]) * 0.25;
+        }
+    }
+}
+
+/// Builds the optimised curve skeleton from the named region chains.
+pub fn build_skeleton(
+    regions: &[Region],
+    topo: &Topology,
+    grid: &Grid,
+    solid: &[bool],
+    params: &RefineParams,
+) -> CurveSkeleton {
+    let pts = |rs: &[usize]| rs.iter().map(|&r| regions[r].centre).collect::<Vec<Vec3>>();
+    let radii = |rs: &[usize]| rs.iter().map(|&r| regions[r].radius()).collect::<Vec<f32>>();
+
+    // Torso "M" candidates, outside points removed.
+    let torso_r = remove_outside(regions, &topo.torso, grid, solid);
+    let mut torso_p = pts(&torso_r);
+    let torso_rad = radii(&torso_r);
+    // Centralise the torso line: re-centre each candidate in the section across the line.
+    let n = torso_p.len();
+    if n >= 2 {
+        let orig = torso_p.clone();
+        for i in 0..n {
+            let a = orig[i.saturating_sub(1)];
+            let b = orig[(i + 1).min(n - 1)];
+            if let Some(c) = section_centre(grid, solid, orig[i], b - a, params.band, torso_rad[i] * 1.6) {
+                torso_p[i] = c;
+            }
+        }
+    }
+    smooth(&mut torso_p, params.smoothing);
+
+    let mut nodes: Vec<SkeletonNode> = torso_p
+        .iter()
+        .zip(&torso_rad)
+        .map(|(p, r)| SkeletonNode { position: *p, part: Part::Torso, radius: *r })
+        .collect();
+    let torso_nodes: Vec<usize> = (0..nodes.len()).collect();
+
+    // Branches: connection point on the torso by the angle rule.
+    let branches: [&RegionChain; 5] = [&topo.head, &topo.arms[0], &topo.arms[1], &topo.legs[0], &topo.legs[1]];
+    let mut conn: Vec<usize> = Vec::new();
+    let mut branch_pts: Vec<(Vec<Vec3>, Vec<f32>)> = Vec::new();
+    for b in branches {
+        let rs = remove_outside(regions, b, grid, solid);
+        // Skip the junction region itself: it belongs to the torso.
+        let rs: Vec<usize> = rs.into_iter().skip(1).collect();
+        let p = pts(&rs);
+        let r = radii(&rs);
+        let q = p.first().copied().unwrap_or(torso_p[0]);
+        let q2 = p.get(2).or(p.get(1)).copied().unwrap_or(q + Vec3::Y);
+        let c = connection_point(q, q2, &torso_p, params.search_distance, params.search_step).unwrap_or(0);
+        conn.push(c);
+        branch_pts.push((p, r));
+    }
+
+    // Bifurcation merging (Fig. 16): connection points of the head and the arms (the
+    // upper cluster) that lie close together are replaced by the one highest along
+    // the torso; likewise the legs' at the pelvis end.
+    for group in [[0usize, 1, 2].as_slice(), [3usize, 4].as_slice()] {
+        let top = group.iter().map(|&g| conn[g]).max().unwrap_or(0);
+        let bottom = group.iter().map(|&g| conn[g]).min().unwrap_or(0);
+        for &g in group {
+            let target = if group.len() == 3 { top } else { bottom };
+            if (torso_p[conn[g]] - torso_p[target]).length() <= params.merge_distance {
+                conn[g] = target;
+            }
+        }
+    }
+    // The head always leaves from the top of the torso and the legs from its bottom:
+    // the torso line is trimmed to run between them.
+    let neck_end = conn[0];
+    let pelvis_end = conn[3].min(conn[4]);
+
+    let mut chains: Vec<Chain> = Vec::new();
+    for (k, (p, r)) in branch_pts.iter().enumerate() {
+        let start = if k == 0 { neck_end } else if k >= 3 { pelvis_end } else { conn[k].max(pelvis_end) };
+        let start_p = torso_p[start];
+        let mut chain = vec![torso_nodes[start]];
+        // Interpolation points between the main connection point and the branch's
+        // connection point, each moved to its cross-section's centre (Table 2).
+        if let Some(&q) = p.first() {
+            let m = params.interpolation_points;
+            let dir = q - start_p;
+            let rad = r.first().copied().unwrap_or(params.band) * 2.0;
+            for i in 1..=m {
+                let t = i as f32 / (m + 1) as f32;
+                let qi = start_p + dir * t;
+                let c = section_centre(grid, solid, qi, dir, params.band, rad.max(params.band)).unwrap_or(qi);
+                chain.push(nodes.len());
+                nodes.push(SkeletonNode { position: c, part: branches[k].part, radius: rad * 0.5 });
+            }
+        }
+        let mut line: Vec<Vec3> = p.clone();
+        smooth(&mut line, params.smoothing);
+        for (pp, rr) in line.iter().zip(r) {
+            chain.push(nodes.len());
+            nodes.push(SkeletonNode { position: *pp, part: branches[k].part, radius: *rr });
+        }
+        chains.push(Chain { part: branches[k].part, nodes: chain });
+    }
+    let lo = pelvis_end.min(neck_end);
+    let hi = pelvis_end.max(neck_end);
+    let mut torso_chain: Vec<usize> = torso_nodes[lo..=hi].to_vec();
+    if pelvis_end > neck_end {
+        torso_chain.reverse();
+    }
+    let mut it = chains.into_iter();
+    let mut next = || it.next().unwrap_or(Chain { part: Part::Torso, nodes: vec![] });
+    let head = next();
+    let arm0 = next();
+    let arm1 = next();
+    let leg0 = next();
+    let leg1 = next();
+    let mut sk = CurveSkeleton {
+        nodes,
+        edges: Vec::new(),
+        torso: Chain { part: Part::Torso, nodes: torso_chain },
+        head,
+        arms: [arm0, arm1],
+        legs: [leg0, leg1],
+    };
+    sk.rebuild_edges();
+    sk
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn connection_rule_prefers_the_branch_direction() {
+        // A vertical torso line; a branch coming in from the right, rising toward x=0,y=1.
+        let main: Vec<Vec3> = (0..11).map(|i| Vec3::new(0.0, i as f32 * 0.1, 0.0)).collect();
+        let q = Vec3::new(0.3, 0.7, 0.0);
+        let q2 = Vec3::new(0.6, 0.4, 0.0);
+        // Within the first range only y=0.7 is reachable: the nearest wins.
+        assert_eq!(connection_point(q, q2, &main, 0.05, 0.05), Some(7));
+        // With y = 0.6, 0.7, 0.8 in range, the one along the branch's extension wins.
+        assert_eq!(connection_point(q, q2, &main, 0.35, 0.05), Some(8));
+    }
+
+    #[test]
+    fn section_centre_of_a_cylinder() {
+        let grid = Grid::covering(Vec3::splat(-1.0), Vec3::splat(1.0), 0.05);
+        let mut solid = vec![false; grid.len()];
+        for i in 0..grid.len() {
+            let p = grid.centre(grid.cell(i));
+            if (p.x - 0.2).powi(2) + p.z.powi(2) < 0.3f32.powi(2) {
+                solid[i] = true;
+            }
+        }
+        let c = section_centre(&grid, &solid, Vec3::new(0.0, 0.1, 0.1), Vec3::Y, 0.1, 0.6).unwrap();
+        assert!((c.x - 0.2).abs() < 0.03 && c.z.abs() < 0.03, "{c}");
+    }
+}

@@ -1,0 +1,198 @@
+//! The whole curve-skeleton stage: points in, a named curve skeleton in the input's
+//! frame out. Each step is a module of its own; this file only wires them.
+
+use crate::graph::{self, CurveSkeleton, Part};
+use crate::normalize::{self, BodyFrame, Pca};
+use crate::refine::{self, RefineParams};
+use crate::regions::{self, Region};
+use crate::slice::{self, Layers, Slicing};
+use crate::voxel::{self, Grid};
+use glam::Vec3;
+
+/// User-facing parameters; every default works across poses and bodies.
+#[derive(Clone, Copy, Debug)]
+pub struct SkeletonParams {
+    /// m_layerTotal of eq. 2: layers across the main trend's extent.
+    pub layers: usize,
+    /// Grid cells across the main trend's extent (the grid size μ = extent / cells).
+    pub grid_cells: usize,
+    /// Search step ξ of the connection rule, as a fraction of the extent.
+    pub search_step: f32,
+    /// Interpolation points per joining line (Table 2).
+    pub interpolation_points: usize,
+}
+
+impl Default for SkeletonParams {
+    fn default() -> Self {
+        SkeletonParams { layers: 64, grid_cells: 128, search_step: 0.01, interpolation_points: 7 }
+    }
+}
+
+/// Everything the stages produced, for the rig, the debug pictures and the tests.
+pub struct SkeletonResult {
+    /// The skeleton in the body frame (local coordinates).
+    pub local: CurveSkeleton,
+    /// The skeleton in the input's frame.
+    pub skeleton: CurveSkeleton,
+    pub frame: BodyFrame,
+    pub pca: Pca,
+    pub grid: Grid,
+    pub solid: Vec<bool>,
+    pub layers: Layers,
+    pub regions: Vec<Region>,
+    pub region_of: Vec<u32>,
+    /// Detected up and front, unit vectors in the input frame.
+    pub up: Vec3,
+    pub front: Vec3,
+    /// How sure the front is: 0 (a guess) to 1 (all cues agree strongly).
+    pub front_confidence: f32,
+    /// Standing height along `up`, in input units.
+    pub height: f32,
+    pub unit: &'static str,
+    pub to_metres: f32,
+}
+
+/// Why no skeleton could be made.
+#[derive(Debug, Clone)]
+pub struct SkeletonError(pub String);
+
+/// PCA with each axis' sign fixed by the third moment, so a rotated copy of the same
+/// body gets the same body frame.
+fn oriented_pca(points: &[Vec3]) -> Pca {
+    let mut p = normalize::pca(points);
+    let m = p.mean.as_dvec3();
+    for k in 0..2 {
+        let a = p.axes[k].as_dvec3();
+        let skew: f64 = points.iter().map(|q| (q.as_dvec3() - m).dot(a).powi(3)).sum();
+        if skew < 0.0 {
+            p.axes[k] = -p.axes[k];
+        }
+    }
+    p.axes[2] = p.axes[0].cross(p.axes[1]).normalize_or(p.axes[2]);
+    p
+}
+
+/// Extracts the curve skeleton of a human from surface points (any frame, any unit).
+pub fn extract(points: &[Vec3], params: &SkeletonParams) -> Result<SkeletonResult, SkeletonError> {
+    if points.len() < 100 {
+        return Err(SkeletonError(format!("only {} points; a human scan needs at least 100", points.len())));
+    }
+    let t0 = std::time::Instant::now();
+    let tick = |what: &str| if std::env::var_os("SLICERIG_TIMING").is_some() { eprintln!("{what}: {:.1} ms", t0.elapsed().as_secs_f64() * 1e3) };
+    let pca = oriented_pca(points);
+    let [l1, l2, l3] = pca.eigenvalues;
+    if !(l1 > 0.0) || l2 < l1 * 1e-4 {
+        return Err(SkeletonError("the points lie on a line, not on a body".into()));
+    }
+    if l3 < l1 * 1e-5 {
+        return Err(SkeletonError("the points lie on a plane, not on a body".into()));
+    }
+    tick("pca");
+    let frame = BodyFrame::from_pca(&pca);
+    let local = frame.points_to_local(points);
+    let (lo, hi) = normalize::oriented_bounds(&local);
+    let extent = (hi - lo).max_element();
+
+    // Grid: μ from the extent, coarsened where the cloud is too sparse to close the surface.
+    let mut size = extent / params.grid_cells.max(16) as f32;
+    let mut grid = Grid::covering(lo, hi, size);
+    let mut occ = voxel::occupancy(&grid, &local);
+    let filled = occ.iter().filter(|&&o| o).count().max(1);
+    let per_cell = local.len() as f32 / filled as f32;
+    if per_cell < 3.0 {
+        size *= (3.0 / per_cell).sqrt().min(4.0);
+        grid = Grid::covering(lo, hi, size);
+        occ = voxel::occupancy(&grid, &local);
+    }
+    tick("grid");
+    // Outliers and specks: drop surface components far smaller than the body.
+    let surface = voxel::keep_large_components(&grid, &occ, 0.05);
+    let solid = voxel::solid_fill(&grid, &surface, 5);
+    let solid = voxel::keep_large_components(&grid, &solid, 1.0);
+    tick("solid");
+    let depth = voxel::depth(&grid, &solid);
+    let root = slice::deepest_cell(&depth).ok_or_else(|| SkeletonError("no solid body found".into()))?;
+
+    tick("depth");
+    let thickness = slice::layer_thickness(extent, params.layers).max(grid.size * 1.8);
+    let layers = slice::slice(&grid, &solid, root, Slicing::Geodesic, thickness);
+    tick("slice");
+    let (regions, region_of) = regions::grow_regions(&grid, &layers);
+    let root_region = region_of[root] as usize;
+
+    tick("regions");
+    let leaves = graph::extremities(&regions, root_region, 0.08 * extent, 5);
+    tick("extremities");
+    let topo = graph::identify(&regions, root_region, &leaves).map_err(|e| SkeletonError(e.0))?;
+    let rp = RefineParams {
+        search_distance: thickness,
+        search_step: params.search_step * extent,
+        merge_distance: 0.12 * extent,
+        interpolation_points: params.interpolation_points,
+        band: thickness,
+        smoothing: 2,
+    };
+    tick("identify");
+    let local_sk = refine::build_skeleton(&regions, &topo, &grid, &solid, &rp);
+
+    tick("refine");
+    // Up: from the feet to the head. Front: the feet point forward.
+    let pos = |c: &graph::Chain, k: usize| local_sk.nodes[c.nodes[k]].position;
+    let last = |c: &graph::Chain| pos(c, c.nodes.len() - 1);
+    let feet = (last(&local_sk.legs[0]) + last(&local_sk.legs[1])) * 0.5;
+    let up_l = (last(&local_sk.head) - feet).normalize_or(Vec3::Y);
+    let heights: Vec<f32> = local.iter().map(|p| p.dot(up_l)).collect();
+    let hmin = heights.iter().copied().fold(f32::INFINITY, f32::min);
+    let hmax = heights.iter().copied().fold(f32::NEG_INFINITY, f32::max);
+    let height = hmax - hmin;
+    let (front_l, front_confidence) = facing(&local_sk, up_l, height);
+
+    let (unit, to_metres) = normalize::guess_unit(height);
+    let mut skeleton = local_sk.clone();
+    for n in &mut skeleton.nodes {
+        n.position = frame.to_input(n.position);
+    }
+    Ok(SkeletonResult {
+        up: frame.dir_to_input(up_l).normalize(),
+        front: frame.dir_to_input(front_l).normalize(),
+        local: local_sk,
+        skeleton,
+        frame,
+        pca,
+        grid,
+        solid,
+        layers,
+        regions,
+        region_of,
+        front_confidence,
+        height,
+        unit,
+        to_metres,
+    })
+}
+
+/// Which way the body faces, perpendicular to `up`, from the feet: a foot reaches
+/// forward from the ankle. The lateral axis (hip to hip, shoulder to shoulder) fixes
+/// the line; the feet pick the sign.
+fn facing(sk: &CurveSkeleton, up: Vec3, height: f32) -> (Vec3, f32) {
+    let flat = |v: Vec3| v - up * v.dot(up);
+    let pos = |i: usize| sk.nodes[i].position;
+    // Lateral axis from the legs' and arms' starting points.
+    let lat_leg = flat(pos(sk.legs[0].nodes[1.min(sk.legs[0].nodes.len() - 1)]) - pos(sk.legs[1].nodes[1.min(sk.legs[1].nodes.len() - 1)]));
+    let lateral = lat_leg.normalize_or(up.any_orthonormal_vector());
+    let front_line = up.cross(lateral).normalize_or(up.any_orthonormal_vector());
+    let mut vote = 0.0f32;
+    for leg in &sk.legs {
+        let pts: Vec<Vec3> = leg.nodes.iter().map(|&i| pos(i)).collect();
+        let Some(&tip) = pts.last() else { continue };
+        let tip_h = tip.dot(up);
+        // The ankle: the last chain point more than 7 % of the height above the tip.
+        if let Some(ankle) = pts.iter().rev().find(|p| p.dot(up) - tip_h > 0.07 * height) {
+            vote += flat(tip - *ankle).dot(front_line) / (0.07 * height);
+        }
+    }
+    let conf = (vote.abs() / 2.0).min(1.0);
+    let front = if vote >= 0.0 { front_line } else { -front_line };
+    let _ = Part::Leg;
+    (front, conf)
+}

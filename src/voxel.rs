@@ -1,0 +1,302 @@
+//! The body as voxels in the body frame: surface occupancy from the points, a solid
+//! fill, depth (distance to the outside) and geodesic distance inside the solid.
+//!
+//! This is the "grid" of the paper's grid growth (§4.2, Fig. 5), lifted to 3-D so that
+//! one grid serves the horizontal slices and the adaptive ones alike.
+
+use glam::{IVec3, Vec3};
+use std::cmp::Ordering;
+use std::collections::BinaryHeap;
+
+/// The 26 neighbour offsets with their lengths in voxels.
+pub fn neighbours26() -> [(IVec3, f32); 26] {
+    let mut out = [(IVec3::ZERO, 0.0f32); 26];
+    let mut k = 0;
+    for dz in -1..=1 {
+        for dy in -1..=1 {
+            for dx in -1..=1 {
+                if dx == 0 && dy == 0 && dz == 0 {
+                    continue;
+                }
+                let d = IVec3::new(dx, dy, dz);
+                out[k] = (d, (d.length_squared() as f32).sqrt());
+                k += 1;
+            }
+        }
+    }
+    out
+}
+
+/// A regular grid over the oriented bounding box; cell (x, y, z) covers
+/// `origin + [x, x+1) * size` and so on.
+#[derive(Clone, Debug)]
+pub struct Grid {
+    pub origin: Vec3,
+    pub size: f32,
+    pub dims: IVec3,
+}
+
+impl Grid {
+    /// A grid covering `lo..hi` with cubic cells of `size`, one empty cell of margin.
+    pub fn covering(lo: Vec3, hi: Vec3, size: f32) -> Grid {
+        let origin = lo - Vec3::splat(size * 1.5);
+        let dims = ((hi - origin) / size).ceil().as_ivec3() + IVec3::splat(2);
+        Grid { origin, size, dims: dims.max(IVec3::ONE) }
+    }
+    pub fn len(&self) -> usize {
+        (self.dims.x as usize) * (self.dims.y as usize) * (self.dims.z as usize)
+    }
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+    pub fn cell_of(&self, p: Vec3) -> Option<IVec3> {
+        let c = ((p - self.origin) / self.size).floor();
+        if !c.is_finite() {
+            return None;
+        }
+        let c = c.as_ivec3();
+        self.contains(c).then_some(c)
+    }
+    pub fn contains(&self, c: IVec3) -> bool {
+        c.x >= 0 && c.y >= 0 && c.z >= 0 && c.x < self.dims.x && c.y < self.dims.y && c.z < self.dims.z
+    }
+    pub fn index(&self, c: IVec3) -> usize {
+        (c.x as usize) + (self.dims.x as usize) * ((c.y as usize) + (self.dims.y as usize) * (c.z as usize))
+    }
+    pub fn cell(&self, i: usize) -> IVec3 {
+        let nx = self.dims.x as usize;
+        let ny = self.dims.y as usize;
+        IVec3::new((i % nx) as i32, ((i / nx) % ny) as i32, (i / (nx * ny)) as i32)
+    }
+    pub fn centre(&self, c: IVec3) -> Vec3 {
+        self.origin + (c.as_vec3() + Vec3::splat(0.5)) * self.size
+    }
+}
+
+/// Marks the cells that hold at least one point.
+pub fn occupancy(grid: &Grid, points: &[Vec3]) -> Vec<bool> {
+    let mut occ = vec![false; grid.len()];
+    for p in points {
+        if let Some(c) = grid.cell_of(*p) {
+            occ[grid.index(c)] = true;
+        }
+    }
+    occ
+}
+
+/// Labels the 26-connected components of the set cells; returns (label per cell,
+/// `u32::MAX` for unset cells, and the size of each component).
+pub fn components(grid: &Grid, set: &[bool]) -> (Vec<u32>, Vec<usize>) {
+    let nb = neighbours26();
+    let mut label = vec![u32::MAX; set.len()];
+    let mut sizes = Vec::new();
+    let mut stack = Vec::new();
+    for start in 0..set.len() {
+        if !set[start] || label[start] != u32::MAX {
+            continue;
+        }
+        let id = sizes.len() as u32;
+        let mut n = 0usize;
+        label[start] = id;
+        stack.push(start);
+        while let Some(i) = stack.pop() {
+            n += 1;
+            let c = grid.cell(i);
+            for (d, _) in nb.iter() {
+                let m = c + *d;
+                if grid.contains(m) {
+                    let j = grid.index(m);
+                    if set[j] && label[j] == u32::MAX {
+                        label[j] = id;
+                        stack.push(j);
+                    }
+                }
+            }
+        }
+        sizes.push(n);
+    }
+    (label, sizes)
+}
+
+/// Keeps the largest component, and any other at least `keep_fraction` of its size.
+pub fn keep_large_components(grid: &Grid, set: &[bool], keep_fraction: f32) -> Vec<bool> {
+    let (label, sizes) = components(grid, set);
+    let Some(&largest) = sizes.iter().max() else {
+        return set.to_vec();
+    };
+    let keep: Vec<bool> = sizes.iter().map(|&s| s == largest || s as f32 >= keep_fraction * largest as f32).collect();
+    label.iter().map(|&l| l != u32::MAX && keep[l as usize]).collect()
+}
+
+/// Fills the inside of a surface shell. A cell is inside when a surface cell lies
+/// beyond it in at least `min_dirs` of the six axis directions: a scan's holes
+/// (soles, armpits) open one or two directions, not five.
+pub fn solid_fill(grid: &Grid, surface: &[bool], min_dirs: u8) -> Vec<bool> {
+    let d = grid.dims;
+    let mut hits = vec![0u8; surface.len()];
+    let axes = [IVec3::X, IVec3::Y, IVec3::Z];
+    for (a, step) in axes.iter().enumerate() {
+        let len = d[a];
+        // Iterate over every line along axis `a`.
+        let (b, c) = ((a + 1) % 3, (a + 2) % 3);
+        for u in 0..d[b] {
+            for v in 0..d[c] {
+                let mut base = IVec3::ZERO;
+                base[b] = u;
+                base[c] = v;
+                // Forward: a surface cell seen at or before this one.
+                let mut seen = false;
+                for t in 0..len {
+                    let i = grid.index(base + *step * t);
+                    seen |= surface[i];
+                    if seen {
+                        hits[i] += 1;
+                    }
+                }
+                seen = false;
+                for t in (0..len).rev() {
+                    let i = grid.index(base + *step * t);
+                    seen |= surface[i];
+                    if seen {
+                        hits[i] += 1;
+                    }
+                }
+            }
+        }
+    }
+    surface.iter().zip(&hits).map(|(&s, &h)| s || h >= min_dirs).collect()
+}
+
+#[derive(Copy, Clone, PartialEq)]
+struct Item(f32, u32);
+impl Eq for Item {}
+impl PartialOrd for Item {
+    fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
+        Some(self.cmp(o))
+    }
+}
+impl Ord for Item {
+    fn cmp(&self, o: &Self) -> Ordering {
+        o.0.total_cmp(&self.0).then(o.1.cmp(&self.1))
+    }
+}
+
+/// Shortest paths through the set cells (26-neighbourhood, Euclidean steps) from
+/// the sources. Returns the distance in cell units (`f32::INFINITY` where
+/// unreachable) and each cell's predecessor on its shortest path (`u32::MAX` for a
+/// source or an unreached cell).
+pub fn dijkstra(grid: &Grid, set: &[bool], sources: &[usize]) -> (Vec<f32>, Vec<u32>) {
+    let nb = neighbours26();
+    let mut dist = vec![f32::INFINITY; set.len()];
+    let mut pred = vec![u32::MAX; set.len()];
+    let mut heap = BinaryHeap::new();
+    for &s in sources {
+        dist[s] = 0.0;
+        heap.push(Item(0.0, s as u32));
+    }
+    while let Some(Item(d, i)) = heap.pop() {
+        let i = i as usize;
+        if d > dist[i] {
+            continue;
+        }
+        let c = grid.cell(i);
+        for (o, w) in nb.iter() {
+            let m = c + *o;
+            if !grid.contains(m) {
+                continue;
+            }
+            let j = grid.index(m);
+            if !set[j] {
+                continue;
+            }
+            let nd = d + w;
+            if nd < dist[j] {
+                dist[j] = nd;
+                pred[j] = i as u32;
+                heap.push(Item(nd, j as u32));
+            }
+        }
+    }
+    (dist, pred)
+}
+
+/// Depth of every solid cell: its distance (in cells) to the nearest cell outside,
+/// by a two-pass chamfer transform over the 26-neighbourhood (linear time).
+pub fn depth(grid: &Grid, solid: &[bool]) -> Vec<f32> {
+    let nb = neighbours26();
+    let index_of = |d: IVec3| d.z * 9 + d.y * 3 + d.x; // raster order of an offset
+    let (before, after): (Vec<_>, Vec<_>) = nb.iter().partition(|(d, _)| index_of(*d) < 0);
+    let mut dist: Vec<f32> = solid.iter().map(|&s| if s { f32::INFINITY } else { 0.0 }).collect();
+    let pass = |dist: &mut Vec<f32>, offsets: &[&(IVec3, f32)], order: &mut dyn Iterator<Item = usize>| {
+        for i in order {
+            if dist[i] == 0.0 {
+                continue;
+            }
+            let c = grid.cell(i);
+            let mut best = dist[i];
+            for (d, w) in offsets {
+                let m = c + *d;
+                // Cells beyond the grid count as outside.
+                let v = if grid.contains(m) { dist[grid.index(m)] } else { 0.0 };
+                best = best.min(v + w);
+            }
+            dist[i] = best;
+        }
+    };
+    pass(&mut dist, &before, &mut (0..solid.len()));
+    pass(&mut dist, &after, &mut (0..solid.len()).rev());
+    dist
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sphere_shell(r: f32, n: usize) -> Vec<Vec3> {
+        // Fibonacci sphere
+        (0..n)
+            .map(|i| {
+                let y = 1.0 - 2.0 * (i as f32 + 0.5) / n as f32;
+                let rr = (1.0 - y * y).sqrt();
+                let phi = i as f32 * 2.399_963;
+                Vec3::new(rr * phi.cos(), y, rr * phi.sin()) * r
+            })
+            .collect()
+    }
+
+    #[test]
+    fn fill_and_depth_of_a_sphere() {
+        let pts = sphere_shell(1.0, 20000);
+        let grid = Grid::covering(Vec3::splat(-1.0), Vec3::splat(1.0), 0.05);
+        let surf = occupancy(&grid, &pts);
+        let solid = solid_fill(&grid, &surf, 5);
+        let n = solid.iter().filter(|&&s| s).count() as f32;
+        let expected = 4.0 / 3.0 * std::f32::consts::PI / 0.05f32.powi(3);
+        assert!((n / expected - 1.0).abs() < 0.12, "{n} vs {expected}");
+        let dep = depth(&grid, &solid);
+        let centre = grid.index(grid.cell_of(Vec3::ZERO).unwrap());
+        assert!((dep[centre] * 0.05 - 1.0).abs() < 0.12, "{}", dep[centre]);
+    }
+
+    #[test]
+    fn geodesic_around_an_obstacle() {
+        // A U-shaped set: distance from one arm tip to the other goes around.
+        let grid = Grid { origin: Vec3::ZERO, size: 1.0, dims: IVec3::new(10, 10, 1) };
+        let mut set = vec![false; grid.len()];
+        for y in 0..10 {
+            set[grid.index(IVec3::new(0, y, 0))] = true;
+            set[grid.index(IVec3::new(9, y, 0))] = true;
+        }
+        for x in 0..10 {
+            set[grid.index(IVec3::new(x, 0, 0))] = true;
+        }
+        let (d, _) = dijkstra(&grid, &set, &[grid.index(IVec3::new(0, 9, 0))]);
+        let far = d[grid.index(IVec3::new(9, 9, 0))];
+        // 8 down, a diagonal step round each corner, 7 across, 8 up.
+        let expected = 23.0 + 2.0 * 2f32.sqrt();
+        assert!((far - expected).abs() < 1e-4, "{far}");
+        let (lab, sizes) = components(&grid, &set);
+        assert_eq!(sizes.len(), 1);
+        assert_eq!(lab[grid.index(IVec3::new(5, 5, 0))], u32::MAX);
+    }
+}
