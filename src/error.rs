@@ -18,10 +18,16 @@ pub enum Error {
 
 impl Error {
     pub fn bad_input(path: impl AsRef<Path>, msg: impl Into<String>) -> Self {
-        Error::BadInput { path: path.as_ref().display().to_string(), msg: msg.into() }
+        Error::BadInput {
+            path: path.as_ref().display().to_string(),
+            msg: msg.into(),
+        }
     }
     pub fn output(path: impl AsRef<Path>, msg: impl Into<String>) -> Self {
-        Error::Output { path: path.as_ref().display().to_string(), msg: msg.into() }
+        Error::Output {
+            path: path.as_ref().display().to_string(),
+            msg: msg.into(),
+        }
     }
     /// Process exit code: 2 for bad input, 1 for everything else.
     pub fn exit_code(&self) -> i32 {

@@ -79,7 +79,10 @@ pub fn extremities(regions: &[Region], root: usize, min_branch: f32, keep: usize
     alive[root] = true;
     while let Some(r) = stack.pop() {
         let base = regions[r].min_height;
-        let best = children[r].iter().map(|&c| reach[c]).fold(f32::NEG_INFINITY, f32::max);
+        let best = children[r]
+            .iter()
+            .map(|&c| reach[c])
+            .fold(f32::NEG_INFINITY, f32::max);
         for &c in &children[r] {
             if reach[c] - base >= min_branch || reach[c] == best {
                 alive[c] = true;
@@ -87,8 +90,11 @@ pub fn extremities(regions: &[Region], root: usize, min_branch: f32, keep: usize
             }
         }
     }
-    let live_children = |r: usize, alive: &[bool]| children[r].iter().filter(|&&c| alive[c]).count();
-    let mut leaves: Vec<usize> = (0..n).filter(|&r| alive[r] && live_children(r, &alive) == 0).collect();
+    let live_children =
+        |r: usize, alive: &[bool]| children[r].iter().filter(|&&c| alive[c]).count();
+    let mut leaves: Vec<usize> = (0..n)
+        .filter(|&r| alive[r] && live_children(r, &alive) == 0)
+        .collect();
     // Too many: drop the extremity with the shortest branch until `keep` remain.
     while leaves.len() > keep {
         let branch_len = |leaf: usize, alive: &[bool]| {
@@ -116,13 +122,17 @@ pub fn extremities(regions: &[Region], root: usize, min_branch: f32, keep: usize
             }
         }
         leaves.remove(k);
-        leaves = (0..n).filter(|&r| alive[r] && live_children(r, &alive) == 0).collect();
+        leaves = (0..n)
+            .filter(|&r| alive[r] && live_children(r, &alive) == 0)
+            .collect();
     }
     leaves
 }
 
 fn chain_length(regions: &[Region], path: &[usize]) -> f32 {
-    path.windows(2).map(|w| (regions[w[0]].centre - regions[w[1]].centre).length()).sum()
+    path.windows(2)
+        .map(|w| (regions[w[0]].centre - regions[w[1]].centre).length())
+        .sum()
 }
 
 /// Path from `a` to `b` through the tree (a first).
@@ -176,11 +186,29 @@ pub fn identify(regions: &[Region], root: usize, leaves: &[usize]) -> Result<Top
         .min_by_key(|&&j| pos_on_head_path(j).unwrap_or(usize::MAX))
         .expect("two arms");
 
-    let torso = RegionChain { part: Part::Torso, regions: tree_path(regions, pelvis, neck) };
-    let head_chain = RegionChain { part: Part::Head, regions: tree_path(regions, neck, head) };
-    let arm_chain = |i: usize| RegionChain { part: Part::Arm, regions: tree_path(regions, arm_junctions[i], arms[i]) };
-    let leg_chain = |i: usize| RegionChain { part: Part::Leg, regions: tree_path(regions, pelvis, legs[i]) };
-    Ok(Topology { root, torso, head: head_chain, arms: [arm_chain(0), arm_chain(1)], legs: [leg_chain(0), leg_chain(1)] })
+    let torso = RegionChain {
+        part: Part::Torso,
+        regions: tree_path(regions, pelvis, neck),
+    };
+    let head_chain = RegionChain {
+        part: Part::Head,
+        regions: tree_path(regions, neck, head),
+    };
+    let arm_chain = |i: usize| RegionChain {
+        part: Part::Arm,
+        regions: tree_path(regions, arm_junctions[i], arms[i]),
+    };
+    let leg_chain = |i: usize| RegionChain {
+        part: Part::Leg,
+        regions: tree_path(regions, pelvis, legs[i]),
+    };
+    Ok(Topology {
+        root,
+        torso,
+        head: head_chain,
+        arms: [arm_chain(0), arm_chain(1)],
+        legs: [leg_chain(0), leg_chain(1)],
+    })
 }
 
 fn lca(regions: &[Region], a: usize, b: usize) -> usize {
@@ -233,7 +261,14 @@ impl CurveSkeleton {
         d
     }
     pub fn chains(&self) -> [&Chain; 6] {
-        [&self.torso, &self.head, &self.arms[0], &self.arms[1], &self.legs[0], &self.legs[1]]
+        [
+            &self.torso,
+            &self.head,
+            &self.arms[0],
+            &self.arms[1],
+            &self.legs[0],
+            &self.legs[1],
+        ]
     }
     pub fn chain_points(&self, c: &Chain) -> Vec<Vec3> {
         c.nodes.iter().map(|&i| self.nodes[i].position).collect()
@@ -275,8 +310,10 @@ impl CurveSkeleton {
             let (a, b) = (find(&mut parent, e[0]), find(&mut parent, e[1]));
             parent[a] = b;
         }
-        let roots: std::collections::HashSet<usize> =
-            (0..self.nodes.len()).filter(|&i| used[i]).map(|i| find(&mut parent, i)).collect();
+        let roots: std::collections::HashSet<usize> = (0..self.nodes.len())
+            .filter(|&i| used[i])
+            .map(|i| find(&mut parent, i))
+            .collect();
         roots.len() == 1
     }
 }

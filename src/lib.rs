@@ -1,9 +1,23 @@
+//! slicerig: a scan of a human in, a rigged glTF character out.
+//!
+//! Stages, one module each, plain data in and out:
+//! [`io`] → [`normalize`] (§4.1) → [`voxel`] → [`slice`] (§4.2) → [`regions`] (§4.2)
+//! → [`graph`] (labels, §4.3) → [`refine`] (§4.3–4.4) → [`humanoid`] → [`skin`] →
+//! [`export`]. [`skeleton`] and [`pipeline`] wire them; [`debug`] draws each stage.
+
+pub mod debug;
+pub mod draw;
 pub mod error;
+pub mod export;
 pub mod geometry;
 pub mod graph;
+pub mod humanoid;
+pub mod io;
 pub mod normalize;
+pub mod pipeline;
 pub mod refine;
 pub mod regions;
 pub mod skeleton;
+pub mod skin;
 pub mod slice;
 pub mod voxel;

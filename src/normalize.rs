@@ -116,7 +116,10 @@ impl BodyFrame {
         let y = p.axes[0];
         let x = p.axes[1];
         let z = x.cross(y).normalize_or(p.axes[2]);
-        BodyFrame { origin: p.mean, rotation: Mat3::from_cols(x, y, z) }
+        BodyFrame {
+            origin: p.mean,
+            rotation: Mat3::from_cols(x, y, z),
+        }
     }
     pub fn to_local(&self, p: Vec3) -> Vec3 {
         self.rotation.transpose() * (p - self.origin)
@@ -131,21 +134,31 @@ impl BodyFrame {
     pub fn points_to_local(&self, points: &[Vec3]) -> Vec<Vec3> {
         let rt = self.rotation.transpose().as_dmat3();
         let o = self.origin.as_dvec3();
-        points.iter().map(|p| (rt * (p.as_dvec3() - o)).as_vec3()).collect()
+        points
+            .iter()
+            .map(|p| (rt * (p.as_dvec3() - o)).as_vec3())
+            .collect()
     }
 }
 
 /// The oriented bounding box in the body frame: min and max corner.
 pub fn oriented_bounds(local: &[Vec3]) -> (Vec3, Vec3) {
-    local.iter().fold((Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)), |(lo, hi), p| {
-        (lo.min(*p), hi.max(*p))
-    })
+    local.iter().fold(
+        (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
+        |(lo, hi), p| (lo.min(*p), hi.max(*p)),
+    )
 }
 
 /// The unit a body of this standing height is most plausibly measured in, and the
 /// factor to metres. A person is 0.5 m to 2.5 m tall; pick the unit that makes it so.
 pub fn guess_unit(height: f32) -> (&'static str, f32) {
-    for (name, to_m) in [("m", 1.0f32), ("cm", 0.01), ("mm", 0.001), ("in", 0.0254), ("dm", 0.1)] {
+    for (name, to_m) in [
+        ("m", 1.0f32),
+        ("cm", 0.01),
+        ("mm", 0.001),
+        ("in", 0.0254),
+        ("dm", 0.1),
+    ] {
         let h = height * to_m;
         if (0.4..=2.6).contains(&h) {
             return (name, to_m);
@@ -170,7 +183,12 @@ mod tests {
         for _ in 0..5000 {
             let v = Vec3::new(rnd(), rnd(), rnd());
             if v.length() <= 1.0 {
-                pts.push(centre + axes[0] * v.x * radii[0] + axes[1] * v.y * radii[1] + axes[2] * v.z * radii[2]);
+                pts.push(
+                    centre
+                        + axes[0] * v.x * radii[0]
+                        + axes[1] * v.y * radii[1]
+                        + axes[2] * v.z * radii[2],
+                );
             }
         }
         pts

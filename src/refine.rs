@@ -37,12 +37,19 @@ pub fn inside(grid: &Grid, solid: &[bool], p: Vec3) -> bool {
 
 /// Keeps the skeleton candidates whose centre lies inside the body; the chain's
 /// first region (its junction) is always kept so the chains stay joined.
-pub fn remove_outside(regions: &[Region], chain: &RegionChain, grid: &Grid, solid: &[bool]) -> Vec<usize> {
+pub fn remove_outside(
+    regions: &[Region],
+    chain: &RegionChain,
+    grid: &Grid,
+    solid: &[bool],
+) -> Vec<usize> {
     chain
         .regions
         .iter()
         .enumerate()
-        .filter(|(k, &r)| *k == 0 || *k + 1 == chain.regions.len() || inside(grid, solid, regions[r].centre))
+        .filter(|(k, &r)| {
+            *k == 0 || *k + 1 == chain.regions.len() || inside(grid, solid, regions[r].centre)
+        })
         .map(|(_, &r)| r)
         .collect()
 }
@@ -70,7 +77,11 @@ pub fn connection_point(q: Vec3, q2: Vec3, main: &[Vec3], d: f32, xi: f32) -> Op
                 continue;
             }
             // angle between q→p_i and q→p (eqs. 3, 4)
-            let cos = if len < 1e-9 { 1.0 } else { qm.dot(qp) / (len * qp.length().max(1e-12)) };
+            let cos = if len < 1e-9 {
+                1.0
+            } else {
+                qm.dot(qp) / (len * qp.length().max(1e-12))
+            };
             let angle = cos.clamp(-1.0, 1.0).acos();
             if best.is_none_or(|(a, _)| angle < a) {
                 best = Some((angle, i));
@@ -88,7 +99,14 @@ pub fn connection_point(q: Vec3, q2: Vec3, main: &[Vec3], d: f32, xi: f32) -> Op
 
 /// The centre of the body's cross-section through `q` perpendicular to `dir`: the L1
 /// median of the connected band of solid cells around q (Table 2, lines 9–11).
-pub fn section_centre(grid: &Grid, solid: &[bool], q: Vec3, dir: Vec3, band: f32, max_radius: f32) -> Option<Vec3> {
+pub fn section_centre(
+    grid: &Grid,
+    solid: &[bool],
+    q: Vec3,
+    dir: Vec3,
+    band: f32,
+    max_radius: f32,
+) -> Option<Vec3> {
     let dir = dir.normalize_or_zero();
     if dir == Vec3::ZERO {
         return None;
@@ -163,7 +181,11 @@ pub fn build_skeleton(
     params: &RefineParams,
 ) -> CurveSkeleton {
     let pts = |rs: &[usize]| rs.iter().map(|&r| regions[r].centre).collect::<Vec<Vec3>>();
-    let radii = |rs: &[usize]| rs.iter().map(|&r| regions[r].radius()).collect::<Vec<f32>>();
+    let radii = |rs: &[usize]| {
+        rs.iter()
+            .map(|&r| regions[r].radius())
+            .collect::<Vec<f32>>()
+    };
 
     // Torso "M" candidates, outside points removed.
     let torso_r = remove_outside(regions, &topo.torso, grid, solid);
@@ -176,7 +198,9 @@ pub fn build_skeleton(
         for i in 0..n {
             let a = orig[i.saturating_sub(1)];
             let b = orig[(i + 1).min(n - 1)];
-            if let Some(c) = section_centre(grid, solid, orig[i], b - a, params.band, torso_rad[i] * 1.6) {
+            if let Some(c) =
+                section_centre(grid, solid, orig[i], b - a, params.band, torso_rad[i] * 1.6)
+            {
                 torso_p[i] = c;
             }
         }
@@ -186,12 +210,22 @@ pub fn build_skeleton(
     let mut nodes: Vec<SkeletonNode> = torso_p
         .iter()
         .zip(&torso_rad)
-        .map(|(p, r)| SkeletonNode { position: *p, part: Part::Torso, radius: *r })
+        .map(|(p, r)| SkeletonNode {
+            position: *p,
+            part: Part::Torso,
+            radius: *r,
+        })
         .collect();
     let torso_nodes: Vec<usize> = (0..nodes.len()).collect();
 
     // Branches: connection point on the torso by the angle rule.
-    let branches: [&RegionChain; 5] = [&topo.head, &topo.arms[0], &topo.arms[1], &topo.legs[0], &topo.legs[1]];
+    let branches: [&RegionChain; 5] = [
+        &topo.head,
+        &topo.arms[0],
+        &topo.arms[1],
+        &topo.legs[0],
+        &topo.legs[1],
+    ];
     let mut conn: Vec<usize> = Vec::new();
     let mut branch_pts: Vec<(Vec<Vec3>, Vec<f32>)> = Vec::new();
     for b in branches {
@@ -202,7 +236,8 @@ pub fn build_skeleton(
         let r = radii(&rs);
         let q = p.first().copied().unwrap_or(torso_p[0]);
         let q2 = p.get(2).or(p.get(1)).copied().unwrap_or(q + Vec3::Y);
-        let c = connection_point(q, q2, &torso_p, params.search_distance, params.search_step).unwrap_or(0);
+        let c = connection_point(q, q2, &torso_p, params.search_distance, params.search_step)
+            .unwrap_or(0);
         conn.push(c);
         branch_pts.push((p, r));
     }
@@ -227,7 +262,13 @@ pub fn build_skeleton(
 
     let mut chains: Vec<Chain> = Vec::new();
     for (k, (p, r)) in branch_pts.iter().enumerate() {
-        let start = if k == 0 { neck_end } else if k >= 3 { pelvis_end } else { conn[k].max(pelvis_end) };
+        let start = if k == 0 {
+            neck_end
+        } else if k >= 3 {
+            pelvis_end
+        } else {
+            conn[k].max(pelvis_end)
+        };
         let start_p = torso_p[start];
         let mut chain = vec![torso_nodes[start]];
         // Interpolation points between the main connection point and the branch's
@@ -239,18 +280,30 @@ pub fn build_skeleton(
             for i in 1..=m {
                 let t = i as f32 / (m + 1) as f32;
                 let qi = start_p + dir * t;
-                let c = section_centre(grid, solid, qi, dir, params.band, rad.max(params.band)).unwrap_or(qi);
+                let c = section_centre(grid, solid, qi, dir, params.band, rad.max(params.band))
+                    .unwrap_or(qi);
                 chain.push(nodes.len());
-                nodes.push(SkeletonNode { position: c, part: branches[k].part, radius: rad * 0.5 });
+                nodes.push(SkeletonNode {
+                    position: c,
+                    part: branches[k].part,
+                    radius: rad * 0.5,
+                });
             }
         }
         let mut line: Vec<Vec3> = p.clone();
         smooth(&mut line, params.smoothing);
         for (pp, rr) in line.iter().zip(r) {
             chain.push(nodes.len());
-            nodes.push(SkeletonNode { position: *pp, part: branches[k].part, radius: *rr });
+            nodes.push(SkeletonNode {
+                position: *pp,
+                part: branches[k].part,
+                radius: *rr,
+            });
         }
-        chains.push(Chain { part: branches[k].part, nodes: chain });
+        chains.push(Chain {
+            part: branches[k].part,
+            nodes: chain,
+        });
     }
     let lo = pelvis_end.min(neck_end);
     let hi = pelvis_end.max(neck_end);
@@ -259,7 +312,12 @@ pub fn build_skeleton(
         torso_chain.reverse();
     }
     let mut it = chains.into_iter();
-    let mut next = || it.next().unwrap_or(Chain { part: Part::Torso, nodes: vec![] });
+    let mut next = || {
+        it.next().unwrap_or(Chain {
+            part: Part::Torso,
+            nodes: vec![],
+        })
+    };
     let head = next();
     let arm0 = next();
     let arm1 = next();
@@ -268,7 +326,10 @@ pub fn build_skeleton(
     let mut sk = CurveSkeleton {
         nodes,
         edges: Vec::new(),
-        torso: Chain { part: Part::Torso, nodes: torso_chain },
+        torso: Chain {
+            part: Part::Torso,
+            nodes: torso_chain,
+        },
         head,
         arms: [arm0, arm1],
         legs: [leg0, leg1],
@@ -284,7 +345,9 @@ mod tests {
     #[test]
     fn connection_rule_prefers_the_branch_direction() {
         // A vertical torso line; a branch coming in from the right, rising toward x=0,y=1.
-        let main: Vec<Vec3> = (0..11).map(|i| Vec3::new(0.0, i as f32 * 0.1, 0.0)).collect();
+        let main: Vec<Vec3> = (0..11)
+            .map(|i| Vec3::new(0.0, i as f32 * 0.1, 0.0))
+            .collect();
         let q = Vec3::new(0.3, 0.7, 0.0);
         let q2 = Vec3::new(0.6, 0.4, 0.0);
         // Within the first range only y=0.7 is reachable: the nearest wins.

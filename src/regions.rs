@@ -150,7 +150,9 @@ mod tests {
 
     #[test]
     fn l1_median_ignores_outliers() {
-        let mut pts: Vec<Vec3> = (0..100).map(|i| Vec3::new((i % 10) as f32, (i / 10) as f32, 0.0) * 0.1).collect();
+        let mut pts: Vec<Vec3> = (0..100)
+            .map(|i| Vec3::new((i % 10) as f32, (i / 10) as f32, 0.0) * 0.1)
+            .collect();
         pts.push(Vec3::new(100.0, 100.0, 0.0));
         let m = l1_median(&pts);
         assert!((m - Vec3::new(0.45, 0.45, 0.0)).length() < 0.05, "{m}");
@@ -158,7 +160,12 @@ mod tests {
 
     #[test]
     fn winding_number_inside_outside() {
-        let square = [Vec2::new(0.0, 0.0), Vec2::new(1.0, 0.0), Vec2::new(1.0, 1.0), Vec2::new(0.0, 1.0)];
+        let square = [
+            Vec2::new(0.0, 0.0),
+            Vec2::new(1.0, 0.0),
+            Vec2::new(1.0, 1.0),
+            Vec2::new(0.0, 1.0),
+        ];
         assert_eq!(winding_number(Vec2::new(0.5, 0.5), &square), 1);
         assert_eq!(winding_number(Vec2::new(1.5, 0.5), &square), 0);
         let cw: Vec<Vec2> = square.iter().rev().copied().collect();

@@ -24,23 +24,38 @@ pub struct SkeletonParams {
 
 impl Default for SkeletonParams {
     fn default() -> Self {
-        SkeletonParams { layers: 64, grid_cells: 128, search_step: 0.01, interpolation_points: 7 }
+        SkeletonParams {
+            layers: 64,
+            grid_cells: 128,
+            search_step: 0.01,
+            interpolation_points: 7,
+        }
     }
 }
 
-/// Everything the stages produced, for the rig, the debug pictures and the tests.
-pub struct SkeletonResult {
-    /// The skeleton in the body frame (local coordinates).
-    pub local: CurveSkeleton,
-    /// The skeleton in the input's frame.
-    pub skeleton: CurveSkeleton,
+/// The decomposition stages (§4.1–4.2): frame, grid, layers, regions, extremities.
+pub struct Stages {
     pub frame: BodyFrame,
     pub pca: Pca,
+    /// Extent of the oriented bounding box's longest side.
+    pub extent: f32,
     pub grid: Grid,
     pub solid: Vec<bool>,
     pub layers: Layers,
     pub regions: Vec<Region>,
     pub region_of: Vec<u32>,
+    pub root_region: usize,
+    /// Leaf regions after pruning: the extremities.
+    pub leaves: Vec<usize>,
+}
+
+/// Everything the stages produced, for the rig, the debug pictures and the tests.
+pub struct SkeletonResult {
+    pub stages: Stages,
+    /// The skeleton in the body frame (local coordinates).
+    pub local: CurveSkeleton,
+    /// The skeleton in the input's frame.
+    pub skeleton: CurveSkeleton,
     /// Detected up and front, unit vectors in the input frame.
     pub up: Vec3,
     pub front: Vec3,
@@ -63,7 +78,10 @@ fn oriented_pca(points: &[Vec3]) -> Pca {
     let m = p.mean.as_dvec3();
     for k in 0..2 {
         let a = p.axes[k].as_dvec3();
-        let skew: f64 = points.iter().map(|q| (q.as_dvec3() - m).dot(a).powi(3)).sum();
+        let skew: f64 = points
+            .iter()
+            .map(|q| (q.as_dvec3() - m).dot(a).powi(3))
+            .sum();
         if skew < 0.0 {
             p.axes[k] = -p.axes[k];
         }
@@ -74,18 +92,35 @@ fn oriented_pca(points: &[Vec3]) -> Pca {
 
 /// Extracts the curve skeleton of a human from surface points (any frame, any unit).
 pub fn extract(points: &[Vec3], params: &SkeletonParams) -> Result<SkeletonResult, SkeletonError> {
+    let stages = decompose(points, params)?;
+    skeletonize(points, stages, params)
+}
+
+/// Normalisation, grid, layers and regions: everything up to the extremities.
+pub fn decompose(points: &[Vec3], params: &SkeletonParams) -> Result<Stages, SkeletonError> {
     if points.len() < 100 {
-        return Err(SkeletonError(format!("only {} points; a human scan needs at least 100", points.len())));
+        return Err(SkeletonError(format!(
+            "only {} points; a human scan needs at least 100",
+            points.len()
+        )));
     }
     let t0 = std::time::Instant::now();
-    let tick = |what: &str| if std::env::var_os("SLICERIG_TIMING").is_some() { eprintln!("{what}: {:.1} ms", t0.elapsed().as_secs_f64() * 1e3) };
+    let tick = |what: &str| {
+        if std::env::var_os("SLICERIG_TIMING").is_some() {
+            eprintln!("{what}: {:.1} ms", t0.elapsed().as_secs_f64() * 1e3)
+        }
+    };
     let pca = oriented_pca(points);
     let [l1, l2, l3] = pca.eigenvalues;
     if !(l1 > 0.0) || l2 < l1 * 1e-4 {
-        return Err(SkeletonError("the points lie on a line, not on a body".into()));
+        return Err(SkeletonError(
+            "the points lie on a line, not on a body".into(),
+        ));
     }
     if l3 < l1 * 1e-5 {
-        return Err(SkeletonError("the points lie on a plane, not on a body".into()));
+        return Err(SkeletonError(
+            "the points lie on a plane, not on a body".into(),
+        ));
     }
     tick("pca");
     let frame = BodyFrame::from_pca(&pca);
@@ -107,23 +142,79 @@ pub fn extract(points: &[Vec3], params: &SkeletonParams) -> Result<SkeletonResul
     tick("grid");
     // Outliers and specks: drop surface components far smaller than the body.
     let surface = voxel::keep_large_components(&grid, &occ, 0.05);
-    let solid = voxel::solid_fill(&grid, &surface, 5);
+    let dirs: u8 = std::env::var("DIRS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(5);
+    let solid = voxel::solid_fill(&grid, &surface, dirs);
     let solid = voxel::keep_large_components(&grid, &solid, 1.0);
     tick("solid");
     let depth = voxel::depth(&grid, &solid);
-    let root = slice::deepest_cell(&depth).ok_or_else(|| SkeletonError("no solid body found".into()))?;
-
     tick("depth");
     let thickness = slice::layer_thickness(extent, params.layers).max(grid.size * 1.8);
-    let layers = slice::slice(&grid, &solid, root, Slicing::Geodesic, thickness);
-    tick("slice");
-    let (regions, region_of) = regions::grow_regions(&grid, &layers);
-    let root_region = region_of[root] as usize;
+    // Limbs that touch (an arm against the head or the torso, thighs together) fuse
+    // in the solid. Where fewer than five extremities come out, peel the body's
+    // outer cells — a contact is shallow, a real joint is deep — and slice again.
+    let mut attempt = None;
+    for peel in [0.0f32, 1.5, 2.5] {
+        let core: Vec<bool> = depth.iter().map(|&d| d > peel).collect();
+        let core = if peel > 0.0 {
+            voxel::keep_large_components(&grid, &core, 1.0)
+        } else {
+            core
+        };
+        let Some(root) = slice::deepest_cell(&depth) else {
+            break;
+        };
+        if !core[root] {
+            break;
+        }
+        let layers = slice::slice(&grid, &core, root, Slicing::Geodesic, thickness);
+        let (regions, region_of) = regions::grow_regions(&grid, &layers);
+        let root_region = region_of[root] as usize;
+        let leaves = graph::extremities(&regions, root_region, 0.08 * extent, 5);
+        tick("layers and regions");
+        let done = leaves.len() >= 5;
+        attempt = Some((core, layers, regions, region_of, root_region, leaves));
+        if done {
+            break;
+        }
+    }
+    let (solid, layers, regions, region_of, root_region, leaves) =
+        attempt.ok_or_else(|| SkeletonError("no solid body found".into()))?;
+    Ok(Stages {
+        frame,
+        pca,
+        extent,
+        grid,
+        solid,
+        layers,
+        regions,
+        region_of,
+        root_region,
+        leaves,
+    })
+}
 
-    tick("regions");
-    let leaves = graph::extremities(&regions, root_region, 0.08 * extent, 5);
-    tick("extremities");
-    let topo = graph::identify(&regions, root_region, &leaves).map_err(|e| SkeletonError(e.0))?;
+/// Topology, connection and refinement (§4.3–4.4), then up, front and units.
+pub fn skeletonize(
+    points: &[Vec3],
+    stages: Stages,
+    params: &SkeletonParams,
+) -> Result<SkeletonResult, SkeletonError> {
+    let Stages {
+        frame,
+        extent,
+        grid,
+        solid,
+        layers,
+        regions,
+        root_region,
+        leaves,
+        ..
+    } = &stages;
+    let (frame, extent, thickness) = (*frame, *extent, layers.thickness);
+    let topo = graph::identify(regions, *root_region, leaves).map_err(|e| SkeletonError(e.0))?;
     let rp = RefineParams {
         search_distance: thickness,
         search_step: params.search_step * extent,
@@ -132,16 +223,17 @@ pub fn extract(points: &[Vec3], params: &SkeletonParams) -> Result<SkeletonResul
         band: thickness,
         smoothing: 2,
     };
-    tick("identify");
-    let local_sk = refine::build_skeleton(&regions, &topo, &grid, &solid, &rp);
+    let local_sk = refine::build_skeleton(regions, &topo, grid, solid, &rp);
 
-    tick("refine");
     // Up: from the feet to the head. Front: the feet point forward.
     let pos = |c: &graph::Chain, k: usize| local_sk.nodes[c.nodes[k]].position;
     let last = |c: &graph::Chain| pos(c, c.nodes.len() - 1);
     let feet = (last(&local_sk.legs[0]) + last(&local_sk.legs[1])) * 0.5;
     let up_l = (last(&local_sk.head) - feet).normalize_or(Vec3::Y);
-    let heights: Vec<f32> = local.iter().map(|p| p.dot(up_l)).collect();
+    let heights: Vec<f32> = points
+        .iter()
+        .map(|p| frame.to_local(*p).dot(up_l))
+        .collect();
     let hmin = heights.iter().copied().fold(f32::INFINITY, f32::min);
     let hmax = heights.iter().copied().fold(f32::NEG_INFINITY, f32::max);
     let height = hmax - hmin;
@@ -157,13 +249,7 @@ pub fn extract(points: &[Vec3], params: &SkeletonParams) -> Result<SkeletonResul
         front: frame.dir_to_input(front_l).normalize(),
         local: local_sk,
         skeleton,
-        frame,
-        pca,
-        grid,
-        solid,
-        layers,
-        regions,
-        region_of,
+        stages,
         front_confidence,
         height,
         unit,
@@ -178,7 +264,10 @@ fn facing(sk: &CurveSkeleton, up: Vec3, height: f32) -> (Vec3, f32) {
     let flat = |v: Vec3| v - up * v.dot(up);
     let pos = |i: usize| sk.nodes[i].position;
     // Lateral axis from the legs' and arms' starting points.
-    let lat_leg = flat(pos(sk.legs[0].nodes[1.min(sk.legs[0].nodes.len() - 1)]) - pos(sk.legs[1].nodes[1.min(sk.legs[1].nodes.len() - 1)]));
+    let lat_leg = flat(
+        pos(sk.legs[0].nodes[1.min(sk.legs[0].nodes.len() - 1)])
+            - pos(sk.legs[1].nodes[1.min(sk.legs[1].nodes.len() - 1)]),
+    );
     let lateral = lat_leg.normalize_or(up.any_orthonormal_vector());
     let front_line = up.cross(lateral).normalize_or(up.any_orthonormal_vector());
     let mut vote = 0.0f32;

@@ -50,19 +50,46 @@ pub fn slice(grid: &Grid, solid: &[bool], root: usize, slicing: Slicing, thickne
         }
         Slicing::Horizontal => {
             let h: Vec<f32> = (0..solid.len())
-                .map(|i| if solid[i] { grid.centre(grid.cell(i)).y - grid.origin.y } else { f32::INFINITY })
+                .map(|i| {
+                    if solid[i] {
+                        grid.centre(grid.cell(i)).y - grid.origin.y
+                    } else {
+                        f32::INFINITY
+                    }
+                })
                 .collect();
             (h, vec![u32::MAX; solid.len()])
         }
     };
-    let layer = height.iter().map(|&h| if h.is_finite() { (h / thickness) as u32 } else { u32::MAX }).collect();
-    Layers { slicing, height, pred, layer, thickness, root }
+    let layer = height
+        .iter()
+        .map(|&h| {
+            if h.is_finite() {
+                (h / thickness) as u32
+            } else {
+                u32::MAX
+            }
+        })
+        .collect();
+    Layers {
+        slicing,
+        height,
+        pred,
+        layer,
+        thickness,
+        root,
+    }
 }
 
 /// The reference point of the geodesic slicing: the deepest solid cell, which lies in
 /// the torso (the thickest part of a human body) in every pose.
 pub fn deepest_cell(depth: &[f32]) -> Option<usize> {
-    depth.iter().enumerate().filter(|(_, d)| **d > 0.0).max_by(|a, b| a.1.total_cmp(b.1)).map(|(i, _)| i)
+    depth
+        .iter()
+        .enumerate()
+        .filter(|(_, d)| **d > 0.0)
+        .max_by(|a, b| a.1.total_cmp(b.1))
+        .map(|(i, _)| i)
 }
 
 /// The centre of a cell in model units (helper for callers that hold only indices).

@@ -41,7 +41,11 @@ impl Grid {
     pub fn covering(lo: Vec3, hi: Vec3, size: f32) -> Grid {
         let origin = lo - Vec3::splat(size * 1.5);
         let dims = ((hi - origin) / size).ceil().as_ivec3() + IVec3::splat(2);
-        Grid { origin, size, dims: dims.max(IVec3::ONE) }
+        Grid {
+            origin,
+            size,
+            dims: dims.max(IVec3::ONE),
+        }
     }
     pub fn len(&self) -> usize {
         (self.dims.x as usize) * (self.dims.y as usize) * (self.dims.z as usize)
@@ -58,15 +62,25 @@ impl Grid {
         self.contains(c).then_some(c)
     }
     pub fn contains(&self, c: IVec3) -> bool {
-        c.x >= 0 && c.y >= 0 && c.z >= 0 && c.x < self.dims.x && c.y < self.dims.y && c.z < self.dims.z
+        c.x >= 0
+            && c.y >= 0
+            && c.z >= 0
+            && c.x < self.dims.x
+            && c.y < self.dims.y
+            && c.z < self.dims.z
     }
     pub fn index(&self, c: IVec3) -> usize {
-        (c.x as usize) + (self.dims.x as usize) * ((c.y as usize) + (self.dims.y as usize) * (c.z as usize))
+        (c.x as usize)
+            + (self.dims.x as usize) * ((c.y as usize) + (self.dims.y as usize) * (c.z as usize))
     }
     pub fn cell(&self, i: usize) -> IVec3 {
         let nx = self.dims.x as usize;
         let ny = self.dims.y as usize;
-        IVec3::new((i % nx) as i32, ((i / nx) % ny) as i32, (i / (nx * ny)) as i32)
+        IVec3::new(
+            (i % nx) as i32,
+            ((i / nx) % ny) as i32,
+            (i / (nx * ny)) as i32,
+        )
     }
     pub fn centre(&self, c: IVec3) -> Vec3 {
         self.origin + (c.as_vec3() + Vec3::splat(0.5)) * self.size
@@ -124,8 +138,14 @@ pub fn keep_large_components(grid: &Grid, set: &[bool], keep_fraction: f32) -> V
     let Some(&largest) = sizes.iter().max() else {
         return set.to_vec();
     };
-    let keep: Vec<bool> = sizes.iter().map(|&s| s == largest || s as f32 >= keep_fraction * largest as f32).collect();
-    label.iter().map(|&l| l != u32::MAX && keep[l as usize]).collect()
+    let keep: Vec<bool> = sizes
+        .iter()
+        .map(|&s| s == largest || s as f32 >= keep_fraction * largest as f32)
+        .collect();
+    label
+        .iter()
+        .map(|&l| l != u32::MAX && keep[l as usize])
+        .collect()
 }
 
 /// Fills the inside of a surface shell. A cell is inside when a surface cell lies
@@ -164,7 +184,11 @@ pub fn solid_fill(grid: &Grid, surface: &[bool], min_dirs: u8) -> Vec<bool> {
             }
         }
     }
-    surface.iter().zip(&hits).map(|(&s, &h)| s || h >= min_dirs).collect()
+    surface
+        .iter()
+        .zip(&hits)
+        .map(|(&s, &h)| s || h >= min_dirs)
+        .collect()
 }
 
 #[derive(Copy, Clone, PartialEq)]
@@ -226,23 +250,31 @@ pub fn depth(grid: &Grid, solid: &[bool]) -> Vec<f32> {
     let nb = neighbours26();
     let index_of = |d: IVec3| d.z * 9 + d.y * 3 + d.x; // raster order of an offset
     let (before, after): (Vec<_>, Vec<_>) = nb.iter().partition(|(d, _)| index_of(*d) < 0);
-    let mut dist: Vec<f32> = solid.iter().map(|&s| if s { f32::INFINITY } else { 0.0 }).collect();
-    let pass = |dist: &mut Vec<f32>, offsets: &[&(IVec3, f32)], order: &mut dyn Iterator<Item = usize>| {
-        for i in order {
-            if dist[i] == 0.0 {
-                continue;
+    let mut dist: Vec<f32> = solid
+        .iter()
+        .map(|&s| if s { f32::INFINITY } else { 0.0 })
+        .collect();
+    let pass =
+        |dist: &mut Vec<f32>, offsets: &[&(IVec3, f32)], order: &mut dyn Iterator<Item = usize>| {
+            for i in order {
+                if dist[i] == 0.0 {
+                    continue;
+                }
+                let c = grid.cell(i);
+                let mut best = dist[i];
+                for (d, w) in offsets {
+                    let m = c + *d;
+                    // Cells beyond the grid count as outside.
+                    let v = if grid.contains(m) {
+                        dist[grid.index(m)]
+                    } else {
+                        0.0
+                    };
+                    best = best.min(v + w);
+                }
+                dist[i] = best;
             }
-            let c = grid.cell(i);
-            let mut best = dist[i];
-            for (d, w) in offsets {
-                let m = c + *d;
-                // Cells beyond the grid count as outside.
-                let v = if grid.contains(m) { dist[grid.index(m)] } else { 0.0 };
-                best = best.min(v + w);
-            }
-            dist[i] = best;
-        }
-    };
+        };
     pass(&mut dist, &before, &mut (0..solid.len()));
     pass(&mut dist, &after, &mut (0..solid.len()).rev());
     dist
@@ -281,7 +313,11 @@ mod tests {
     #[test]
     fn geodesic_around_an_obstacle() {
         // A U-shaped set: distance from one arm tip to the other goes around.
-        let grid = Grid { origin: Vec3::ZERO, size: 1.0, dims: IVec3::new(10, 10, 1) };
+        let grid = Grid {
+            origin: Vec3::ZERO,
+            size: 1.0,
+            dims: IVec3::new(10, 10, 1),
+        };
         let mut set = vec![false; grid.len()];
         for y in 0..10 {
             set[grid.index(IVec3::new(0, y, 0))] = true;

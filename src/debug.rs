@@ -1,0 +1,153 @@
+//! `--debug-dir`: a picture of every stage, front and side (like the paper's Fig. 20).
+
+use crate::draw::{palette, render_views, Rgb, Scene};
+use crate::graph::Part;
+use crate::skeleton::{SkeletonResult, Stages};
+use glam::Vec3;
+use std::path::Path;
+
+const GREY: Rgb = [150, 150, 150];
+
+pub fn part_colour(p: Part) -> Rgb {
+    match p {
+        Part::Torso => [200, 30, 30],
+        Part::Head => [30, 30, 200],
+        Part::Arm => [20, 150, 40],
+        Part::Leg => [200, 120, 0],
+    }
+}
+
+/// Writes 01_slices … 03_initial PNGs into `dir`, viewed with the given up and front.
+pub fn write_stages(
+    dir: &Path,
+    points: &[Vec3],
+    r: &Stages,
+    up: Vec3,
+    front: Vec3,
+) -> std::io::Result<()> {
+    std::fs::create_dir_all(dir)?;
+    let step = (points.len() / 60_000).max(1);
+    let sample: Vec<Vec3> = points.iter().step_by(step).copied().collect();
+    let layer_of = |p: Vec3| {
+        let l = r.frame.to_local(p);
+        r.grid
+            .cell_of(l)
+            .map(|c| r.layers.layer[r.grid.index(c)])
+            .unwrap_or(u32::MAX)
+    };
+
+    // 1. Layers: points coloured by the layer they fall in.
+    let mut s = Scene {
+        title: "slices (geodesic layers)".into(),
+        ..Default::default()
+    };
+    for p in &sample {
+        let l = layer_of(*p);
+        let c = if l == u32::MAX {
+            GREY
+        } else {
+            palette(l as usize)
+        };
+        s.points.push((*p, c));
+    }
+    render_views(&dir.join("01_slices.png"), &s, up, front, 500)?;
+
+    // 2. Region centres (skeleton candidates) over the points.
+    let mut s = Scene {
+        title: "region centres".into(),
+        ..Default::default()
+    };
+    s.points = sample.iter().map(|p| (*p, GREY)).collect();
+    for reg in &r.regions {
+        s.markers.push((
+            r.frame.to_input(reg.centre),
+            palette(reg.layer as usize),
+            2.0,
+        ));
+    }
+    render_views(&dir.join("02_centres.png"), &s, up, front, 500)?;
+
+    // 3. Initial skeleton lines: the region tree.
+    let mut s = Scene {
+        title: "initial skeleton lines (region tree)".into(),
+        ..Default::default()
+    };
+    s.points = sample.iter().map(|p| (*p, [200, 200, 200])).collect();
+    for reg in &r.regions {
+        if let Some(pa) = reg.parent {
+            s.lines.push((
+                r.frame.to_input(reg.centre),
+                r.frame.to_input(r.regions[pa].centre),
+                [60, 60, 60],
+            ));
+        }
+    }
+    for &l in &r.leaves {
+        s.markers
+            .push((r.frame.to_input(r.regions[l].centre), [220, 0, 0], 5.0));
+    }
+    render_views(&dir.join("03_initial.png"), &s, up, front, 500)?;
+    Ok(())
+}
+
+/// Writes every stage's picture, 01 … 04, into `dir`.
+pub fn write_skeleton_stages(
+    dir: &Path,
+    points: &[Vec3],
+    r: &SkeletonResult,
+) -> std::io::Result<()> {
+    write_stages(dir, points, &r.stages, r.up, r.front)?;
+    let step = (points.len() / 60_000).max(1);
+    let sample: Vec<Vec3> = points.iter().step_by(step).copied().collect();
+    let (up, front) = (r.up, r.front);
+
+    // 4. The optimised skeleton, by part.
+    let mut s = Scene {
+        title: "optimised skeleton".into(),
+        ..Default::default()
+    };
+    s.points = sample.iter().map(|p| (*p, [200, 200, 200])).collect();
+    let sk = &r.skeleton;
+    for c in sk.chains() {
+        for w in c.nodes.windows(2) {
+            s.lines.push((
+                sk.nodes[w[0]].position,
+                sk.nodes[w[1]].position,
+                part_colour(c.part),
+            ));
+        }
+        for &i in &c.nodes {
+            s.markers
+                .push((sk.nodes[i].position, part_colour(c.part), 2.5));
+        }
+    }
+    render_views(&dir.join("04_skeleton.png"), &s, up, front, 500)?;
+    Ok(())
+}
+
+/// Writes 05_rig.png: the joints and bones with their names.
+pub fn write_rig(
+    dir: &Path,
+    points: &[Vec3],
+    rig: &crate::humanoid::Rig,
+    naming: &crate::humanoid::Naming,
+) -> std::io::Result<()> {
+    std::fs::create_dir_all(dir)?;
+    let step = (points.len() / 60_000).max(1);
+    let mut s = Scene {
+        title: "rig".into(),
+        ..Default::default()
+    };
+    s.points = points
+        .iter()
+        .step_by(step)
+        .map(|p| (*p, [200, 200, 200]))
+        .collect();
+    for (i, j) in rig.joints.iter().enumerate() {
+        let c = palette(i);
+        s.lines.push((j.position, j.tail, c));
+        s.markers.push((j.position, c, 4.0));
+        s.labels.push((j.position, naming.name(j.bone), c));
+    }
+    render_views(&dir.join("05_rig.png"), &s, rig.up, rig.front, 600)
+}

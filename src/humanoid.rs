@@ -1,0 +1,541 @@
+//! The humanoid rig: named joints at anatomical places on the curve skeleton, a
+//! hierarchy rooted at the hips, the person's left told from their right.
+//!
+//! Joints sit on the skeleton's chains. Where a limb bends, the elbow or knee is at
+//! the bend; where it is straight, at the place that human proportions give (joint
+//! distances as fractions of standing height, measured along the limb from its
+//! extremity, so they hold in any pose).
+
+use crate::graph::{Chain, CurveSkeleton};
+use glam::Vec3;
+
+/// The bones of the rig, in hierarchy order (parents first).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Bone {
+    Hips,
+    Spine,
+    Chest,
+    Neck,
+    Head,
+    LeftShoulder,
+    LeftUpperArm,
+    LeftLowerArm,
+    LeftHand,
+    RightShoulder,
+    RightUpperArm,
+    RightLowerArm,
+    RightHand,
+    LeftUpperLeg,
+    LeftLowerLeg,
+    LeftFoot,
+    LeftToes,
+    RightUpperLeg,
+    RightLowerLeg,
+    RightFoot,
+    RightToes,
+}
+
+impl Bone {
+    pub const ALL: [Bone; 21] = [
+        Bone::Hips,
+        Bone::Spine,
+        Bone::Chest,
+        Bone::Neck,
+        Bone::Head,
+        Bone::LeftShoulder,
+        Bone::LeftUpperArm,
+        Bone::LeftLowerArm,
+        Bone::LeftHand,
+        Bone::RightShoulder,
+        Bone::RightUpperArm,
+        Bone::RightLowerArm,
+        Bone::RightHand,
+        Bone::LeftUpperLeg,
+        Bone::LeftLowerLeg,
+        Bone::LeftFoot,
+        Bone::LeftToes,
+        Bone::RightUpperLeg,
+        Bone::RightLowerLeg,
+        Bone::RightFoot,
+        Bone::RightToes,
+    ];
+
+    pub fn parent(self) -> Option<Bone> {
+        use Bone::*;
+        Some(match self {
+            Hips => return None,
+            Spine | LeftUpperLeg | RightUpperLeg => Hips,
+            Chest => Spine,
+            Neck | LeftShoulder | RightShoulder => Chest,
+            Head => Neck,
+            LeftUpperArm => LeftShoulder,
+            LeftLowerArm => LeftUpperArm,
+            LeftHand => LeftLowerArm,
+            RightUpperArm => RightShoulder,
+            RightLowerArm => RightUpperArm,
+            RightHand => RightLowerArm,
+            LeftLowerLeg => LeftUpperLeg,
+            LeftFoot => LeftLowerLeg,
+            LeftToes => LeftFoot,
+            RightLowerLeg => RightUpperLeg,
+            RightFoot => RightLowerLeg,
+            RightToes => RightFoot,
+        })
+    }
+
+    /// The VRM 1.0 humanoid bone name.
+    pub fn vrm(self) -> &'static str {
+        use Bone::*;
+        match self {
+            Hips => "hips",
+            Spine => "spine",
+            Chest => "chest",
+            Neck => "neck",
+            Head => "head",
+            LeftShoulder => "leftShoulder",
+            LeftUpperArm => "leftUpperArm",
+            LeftLowerArm => "leftLowerArm",
+            LeftHand => "leftHand",
+            RightShoulder => "rightShoulder",
+            RightUpperArm => "rightUpperArm",
+            RightLowerArm => "rightLowerArm",
+            RightHand => "rightHand",
+            LeftUpperLeg => "leftUpperLeg",
+            LeftLowerLeg => "leftLowerLeg",
+            LeftFoot => "leftFoot",
+            LeftToes => "leftToes",
+            RightUpperLeg => "rightUpperLeg",
+            RightLowerLeg => "rightLowerLeg",
+            RightFoot => "rightFoot",
+            RightToes => "rightToes",
+        }
+    }
+
+    /// The Mixamo name (without the `mixamorig:` prefix).
+    pub fn mixamo(self) -> &'static str {
+        use Bone::*;
+        match self {
+            Hips => "Hips",
+            Spine => "Spine",
+            Chest => "Spine1",
+            Neck => "Neck",
+            Head => "Head",
+            LeftShoulder => "LeftShoulder",
+            LeftUpperArm => "LeftArm",
+            LeftLowerArm => "LeftForeArm",
+            LeftHand => "LeftHand",
+            RightShoulder => "RightShoulder",
+            RightUpperArm => "RightArm",
+            RightLowerArm => "RightForeArm",
+            RightHand => "RightHand",
+            LeftUpperLeg => "LeftUpLeg",
+            LeftLowerLeg => "LeftLeg",
+            LeftFoot => "LeftFoot",
+            LeftToes => "LeftToeBase",
+            RightUpperLeg => "RightUpLeg",
+            RightLowerLeg => "RightLeg",
+            RightFoot => "RightFoot",
+            RightToes => "RightToeBase",
+        }
+    }
+
+    /// Blender / Rigify style, sides as `.L` / `.R`.
+    pub fn blender(self) -> &'static str {
+        use Bone::*;
+        match self {
+            Hips => "hips",
+            Spine => "spine",
+            Chest => "chest",
+            Neck => "neck",
+            Head => "head",
+            LeftShoulder => "shoulder.L",
+            LeftUpperArm => "upper_arm.L",
+            LeftLowerArm => "forearm.L",
+            LeftHand => "hand.L",
+            RightShoulder => "shoulder.R",
+            RightUpperArm => "upper_arm.R",
+            RightLowerArm => "forearm.R",
+            RightHand => "hand.R",
+            LeftUpperLeg => "thigh.L",
+            LeftLowerLeg => "shin.L",
+            LeftFoot => "foot.L",
+            LeftToes => "toe.L",
+            RightUpperLeg => "thigh.R",
+            RightLowerLeg => "shin.R",
+            RightFoot => "foot.R",
+            RightToes => "toe.R",
+        }
+    }
+}
+
+/// A naming preset.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Naming {
+    Vrm,
+    Mixamo { prefix: bool },
+    Blender,
+}
+
+impl Naming {
+    pub fn name(self, b: Bone) -> String {
+        match self {
+            Naming::Vrm => b.vrm().to_string(),
+            Naming::Mixamo { prefix: true } => format!("mixamorig:{}", b.mixamo()),
+            Naming::Mixamo { prefix: false } => b.mixamo().to_string(),
+            Naming::Blender => b.blender().to_string(),
+        }
+    }
+}
+
+/// One joint of the rig.
+#[derive(Clone, Debug)]
+pub struct Joint {
+    pub bone: Bone,
+    pub parent: Option<usize>,
+    pub position: Vec3,
+    /// Where the bone points: its main child's joint, or an end point for leaves.
+    pub tail: Vec3,
+    /// 0 (a guess from proportions) to 1 (placed on a clear feature).
+    pub confidence: f32,
+}
+
+/// The humanoid rig, in the frame of the skeleton it was built from.
+#[derive(Clone, Debug)]
+pub struct Rig {
+    pub joints: Vec<Joint>,
+    pub up: Vec3,
+    pub front: Vec3,
+    /// Standing height estimated from the skeleton (model units).
+    pub height: f32,
+}
+
+impl Rig {
+    pub fn get(&self, b: Bone) -> Option<&Joint> {
+        self.joints.iter().find(|j| j.bone == b)
+    }
+    pub fn index(&self, b: Bone) -> Option<usize> {
+        self.joints.iter().position(|j| j.bone == b)
+    }
+}
+
+/// A polyline with arc-length lookups.
+struct Polyline {
+    pts: Vec<Vec3>,
+    cum: Vec<f32>,
+}
+
+impl Polyline {
+    fn new(pts: Vec<Vec3>) -> Self {
+        let mut cum = vec![0.0];
+        for w in pts.windows(2) {
+            let last = *cum.last().unwrap_or(&0.0);
+            cum.push(last + (w[1] - w[0]).length());
+        }
+        Polyline { pts, cum }
+    }
+    fn length(&self) -> f32 {
+        *self.cum.last().unwrap_or(&0.0)
+    }
+    /// The point at arc length `s` (clamped; extrapolated linearly past the ends).
+    fn at(&self, s: f32) -> Vec3 {
+        let n = self.pts.len();
+        if n == 0 {
+            return Vec3::ZERO;
+        }
+        if n == 1 {
+            return self.pts[0];
+        }
+        let s = s.clamp(0.0, self.length());
+        let k = self.cum.partition_point(|&c| c < s).clamp(1, n - 1);
+        let (a, b) = (self.pts[k - 1], self.pts[k]);
+        let seg = self.cum[k] - self.cum[k - 1];
+        let t = if seg > 0.0 {
+            (s - self.cum[k - 1]) / seg
+        } else {
+            0.0
+        };
+        a.lerp(b, t)
+    }
+    /// The point of strongest bend between arc lengths `lo` and `hi`, with the bend's
+    /// depth (distance from the chord) — for elbows and knees.
+    fn bend(&self, lo: f32, hi: f32) -> (f32, f32) {
+        let a = self.at(lo);
+        let b = self.at(hi);
+        let chord = (b - a).normalize_or_zero();
+        let mut best = ((lo + hi) * 0.5, 0.0f32);
+        let steps = 40;
+        for i in 1..steps {
+            let s = lo + (hi - lo) * i as f32 / steps as f32;
+            let p = self.at(s) - a;
+            let d = (p - chord * p.dot(chord)).length();
+            if d > best.1 {
+                best = (s, d);
+            }
+        }
+        best
+    }
+}
+
+fn chain_polyline(sk: &CurveSkeleton, c: &Chain) -> Polyline {
+    Polyline::new(sk.chain_points(c))
+}
+
+/// Proportions of an adult body as fractions of standing height (anthropometric
+/// averages; the elbow and knee move to the limb's bend where it has one).
+mod proportion {
+    /// Head top to skull base (the head joint).
+    pub const HEAD: f32 = 0.085;
+    /// Head top to the base of the neck.
+    pub const NECK: f32 = 0.145;
+    /// Fingertip to wrist.
+    pub const HAND: f32 = 0.105;
+    /// Wrist to elbow, elbow to shoulder.
+    pub const FOREARM: f32 = 0.142;
+    pub const UPPER_ARM: f32 = 0.143;
+    /// Toe tip to ankle, along the foot's centre line.
+    pub const FOOT: f32 = 0.115;
+    /// Ankle to knee, knee to hip.
+    pub const SHIN: f32 = 0.243;
+    pub const THIGH: f32 = 0.245;
+}
+
+/// Builds the rig from a curve skeleton. `up` and `front` are unit vectors in the
+/// skeleton's frame; `height` the standing height.
+pub fn build_rig(sk: &CurveSkeleton, up: Vec3, front: Vec3, height: f32) -> Rig {
+    use proportion as p;
+    let h = height;
+    let left_dir = up.cross(front).normalize_or(Vec3::X);
+    let torso = chain_polyline(sk, &sk.torso);
+    let torso_mid = torso.at(torso.length() * 0.5);
+    let side = |c: &Chain| {
+        let pts = sk.chain_points(c);
+        let mean = pts.iter().copied().sum::<Vec3>() / pts.len().max(1) as f32;
+        (mean - torso_mid).dot(left_dir)
+    };
+    let (la, ra) = if side(&sk.arms[0]) >= side(&sk.arms[1]) {
+        (0, 1)
+    } else {
+        (1, 0)
+    };
+    let (ll, rl) = if side(&sk.legs[0]) >= side(&sk.legs[1]) {
+        (0, 1)
+    } else {
+        (1, 0)
+    };
+
+    // Polylines from the extremity inwards: s = 0 at the tip.
+    let reversed = |c: &Chain| {
+        let mut pts = sk.chain_points(c);
+        pts.reverse();
+        Polyline::new(pts)
+    };
+    // Head chain continued down the torso, so the neck can lie below the junction.
+    let head_down = {
+        let mut pts = sk.chain_points(&sk.head);
+        pts.reverse();
+        let mut t = sk.chain_points(&sk.torso);
+        t.reverse();
+        pts.extend(t.into_iter().skip(1));
+        Polyline::new(pts)
+    };
+    let head_top = head_down.at(0.0);
+    let head = head_down.at(p::HEAD * h);
+    let neck = head_down.at(p::NECK * h);
+
+    let mut joints: Vec<Joint> = Vec::new();
+    let mut put = |bone: Bone, position: Vec3, tail: Vec3, confidence: f32| {
+        joints.push(Joint {
+            bone,
+            parent: None,
+            position,
+            tail,
+            confidence,
+        });
+    };
+
+    struct Limb {
+        root: Vec3,
+        mid: Vec3,
+        end: Vec3,
+        tip: Vec3,
+        mid_conf: f32,
+    }
+    // A limb from its tip: end joint (wrist/ankle) at `tip_len`, the middle joint at
+    // the bend or by proportion, the root joint by proportion.
+    let limb = |c: &Chain, tip_len: f32, lower: f32, upper: f32| -> Limb {
+        let pl = reversed(c);
+        let s_end = (tip_len * h).min(pl.length() * 0.3);
+        let s_root_nominal = s_end + (lower + upper) * h;
+        let s_mid_nominal = s_end + lower * h;
+        let (s_bend, depth) = pl.bend(s_end, s_root_nominal.min(pl.length()));
+        // A bend deeper than 4 % of the limb's length is the joint; else proportions.
+        let span = (lower + upper) * h;
+        let (s_mid, conf) = if depth > 0.04 * span {
+            (s_bend, 0.9)
+        } else {
+            (s_mid_nominal, 0.5)
+        };
+        Limb {
+            root: pl.at(s_root_nominal),
+            mid: pl.at(s_mid),
+            end: pl.at(s_end),
+            tip: pl.at(0.0),
+            mid_conf: conf,
+        }
+    };
+    let arm = |i: usize| limb(&sk.arms[i], p::HAND, p::FOREARM, p::UPPER_ARM);
+    let leg = |i: usize| limb(&sk.legs[i], p::FOOT, p::SHIN, p::THIGH);
+    let (al, ar, lgl, lgr) = (arm(la), arm(ra), leg(ll), leg(rl));
+
+    let hips = (lgl.root + lgr.root) * 0.5;
+    // Spine and chest on the torso line between the hips and the neck.
+    let spine = hips.lerp(neck, 0.3);
+    let chest = hips.lerp(neck, 0.62);
+    let spine = closest_on(&torso, spine).unwrap_or(spine);
+    let chest = closest_on(&torso, chest).unwrap_or(chest);
+    put(Bone::Hips, hips, spine, 0.7);
+    put(Bone::Spine, spine, chest, 0.6);
+    put(Bone::Chest, chest, neck, 0.6);
+    put(Bone::Neck, neck, head, 0.6);
+    put(Bone::Head, head, head_top, 0.7);
+    for (l, side) in [(&al, 0usize), (&ar, 1)] {
+        let (sh, ua, la_, hd) = if side == 0 {
+            (
+                Bone::LeftShoulder,
+                Bone::LeftUpperArm,
+                Bone::LeftLowerArm,
+                Bone::LeftHand,
+            )
+        } else {
+            (
+                Bone::RightShoulder,
+                Bone::RightUpperArm,
+                Bone::RightLowerArm,
+                Bone::RightHand,
+            )
+        };
+        // The shoulder (clavicle) starts beside the neck, a little below it.
+        let clav = chest.lerp(neck, 0.75);
+        put(sh, clav, l.root, 0.5);
+        put(ua, l.root, l.mid, 0.6);
+        put(la_, l.mid, l.end, l.mid_conf);
+        put(hd, l.end, l.tip, 0.6);
+    }
+    for (l, side) in [(&lgl, 0usize), (&lgr, 1)] {
+        let (ul, ll_, ft, toe) = if side == 0 {
+            (
+                Bone::LeftUpperLeg,
+                Bone::LeftLowerLeg,
+                Bone::LeftFoot,
+                Bone::LeftToes,
+            )
+        } else {
+            (
+                Bone::RightUpperLeg,
+                Bone::RightLowerLeg,
+                Bone::RightFoot,
+                Bone::RightToes,
+            )
+        };
+        let toes = l.end.lerp(l.tip, 0.65);
+        put(ul, l.root, l.mid, 0.6);
+        put(ll_, l.mid, l.end, l.mid_conf);
+        put(ft, l.end, toes, 0.6);
+        put(toe, toes, l.tip, 0.4);
+    }
+    // Parents by bone.
+    let order: Vec<Bone> = joints.iter().map(|j| j.bone).collect();
+    for j in joints.iter_mut() {
+        j.parent = j
+            .bone
+            .parent()
+            .and_then(|pb| order.iter().position(|&b| b == pb));
+    }
+    // Hierarchy order: parents first (Bone::ALL order).
+    let mut sorted: Vec<Joint> = Vec::new();
+    for b in Bone::ALL {
+        if let Some(j) = joints.iter().find(|j| j.bone == b) {
+            sorted.push(j.clone());
+        }
+    }
+    let bones: Vec<Bone> = sorted.iter().map(|j| j.bone).collect();
+    for j in sorted.iter_mut() {
+        j.parent = j
+            .bone
+            .parent()
+            .and_then(|pb| bones.iter().position(|&b| b == pb));
+    }
+    Rig {
+        joints: sorted,
+        up,
+        front,
+        height,
+    }
+}
+
+fn closest_on(pl: &Polyline, q: Vec3) -> Option<Vec3> {
+    let mut best: Option<(f32, Vec3)> = None;
+    for w in pl.pts.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        let ab = b - a;
+        let t = if ab.length_squared() > 0.0 {
+            ((q - a).dot(ab) / ab.length_squared()).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        let c = a + ab * t;
+        let d = (c - q).length();
+        if best.is_none_or(|(bd, _)| d < bd) {
+            best = Some((d, c));
+        }
+    }
+    best.map(|b| b.1)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn hierarchy_is_rooted_at_the_hips_and_parents_come_first() {
+        for (i, b) in Bone::ALL.iter().enumerate() {
+            match b.parent() {
+                None => assert_eq!(*b, Bone::Hips),
+                Some(p) => assert!(Bone::ALL.iter().position(|x| *x == p).unwrap() < i),
+            }
+        }
+    }
+
+    #[test]
+    fn presets_name_every_bone_uniquely() {
+        for n in [
+            Naming::Vrm,
+            Naming::Mixamo { prefix: true },
+            Naming::Mixamo { prefix: false },
+            Naming::Blender,
+        ] {
+            let names: std::collections::HashSet<String> =
+                Bone::ALL.iter().map(|b| n.name(*b)).collect();
+            assert_eq!(names.len(), Bone::ALL.len());
+        }
+        assert_eq!(
+            Naming::Mixamo { prefix: true }.name(Bone::LeftUpperArm),
+            "mixamorig:LeftArm"
+        );
+        assert_eq!(Naming::Blender.name(Bone::RightLowerLeg), "shin.R");
+        assert_eq!(Naming::Vrm.name(Bone::LeftToes), "leftToes");
+    }
+
+    #[test]
+    fn polyline_arc_length_and_bend() {
+        let pl = Polyline::new(vec![
+            Vec3::ZERO,
+            Vec3::new(1.0, 0.0, 0.0),
+            Vec3::new(1.0, 1.0, 0.0),
+        ]);
+        assert!((pl.length() - 2.0).abs() < 1e-6);
+        assert!((pl.at(1.5) - Vec3::new(1.0, 0.5, 0.0)).length() < 1e-6);
+        let (s, d) = pl.bend(0.0, 2.0);
+        assert!((s - 1.0).abs() < 0.06 && d > 0.6, "{s} {d}");
+    }
+}

@@ -1,0 +1,236 @@
+//! The command-line jobs as library calls: scan file in, skeleton or rig out.
+
+use crate::error::{Error, Result};
+use crate::export::{self, ExportJoint, ExportScene};
+use crate::geometry::Geometry;
+use crate::humanoid::{self, Naming, Rig};
+use crate::skeleton::{self, SkeletonParams, SkeletonResult};
+use crate::{io, skin};
+use glam::{Mat3, Vec3};
+use std::path::Path;
+
+/// Points a mesh is sampled with for slicing: a mesh's own vertices are dense on the
+/// face and hands, which would bias the layers.
+pub const MESH_SAMPLES: usize = 60_000;
+
+/// The points the skeleton is extracted from: the cloud itself, or an area-uniform
+/// sample of the mesh surface.
+pub fn slicing_points(g: &Geometry) -> Vec<Vec3> {
+    if g.is_mesh() {
+        let s = io::sample_surface(g, MESH_SAMPLES, 0x5eed);
+        if !s.is_empty() {
+            return s;
+        }
+    }
+    g.positions.clone()
+}
+
+/// The skeleton of a loaded scan; errors name the file.
+pub fn skeleton_of(
+    path: &Path,
+    g: &Geometry,
+    params: &SkeletonParams,
+) -> Result<(Vec<Vec3>, SkeletonResult)> {
+    let pts = slicing_points(g);
+    let r = skeleton::extract(&pts, params).map_err(|e| Error::bad_input(path, e.0))?;
+    Ok((pts, r))
+}
+
+/// The skeleton as JSON: nodes (position, part, degree), edges, up, front, unit.
+pub fn skeleton_json(r: &SkeletonResult, source: &Path) -> serde_json::Value {
+    let sk = &r.skeleton;
+    let deg = sk.degree();
+    let nodes: Vec<serde_json::Value> = sk
+        .nodes
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| deg[*i] > 0)
+        .map(|(i, n)| {
+            serde_json::json!({"id": i, "position": n.position.to_array(), "part": n.part, "degree": deg[i], "radius": n.radius})
+        })
+        .collect();
+    let chains: Vec<serde_json::Value> = sk
+        .chains()
+        .iter()
+        .map(|c| serde_json::json!({"part": c.part, "nodes": c.nodes}))
+        .collect();
+    serde_json::json!({
+        "source": source.display().to_string(),
+        "nodes": nodes,
+        "edges": sk.edges,
+        "chains": chains,
+        "up": r.up.to_array(),
+        "front": r.front.to_array(),
+        "front_confidence": r.front_confidence,
+        "unit": r.unit,
+        "height": r.height,
+    })
+}
+
+/// Which frame the glb is written in.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum OutFrame {
+    /// The input's coordinates and units: the rig lands on the scan.
+    Input,
+    /// glTF's convention: +Y up, +Z front, metres, feet on y = 0, centred on x and z.
+    Gltf,
+}
+
+pub struct RigOptions {
+    pub params: SkeletonParams,
+    pub naming: Naming,
+    pub frame: OutFrame,
+    pub up: Option<Vec3>,
+    pub front: Option<Vec3>,
+}
+
+pub struct RigOutput {
+    pub geometry: Geometry,
+    pub slicing_points: Vec<Vec3>,
+    pub skeleton: SkeletonResult,
+    /// The rig in the input frame.
+    pub rig: Rig,
+    pub weights: skin::Weights,
+}
+
+/// Loads, extracts the skeleton, builds the rig and the weights, all in the input frame.
+pub fn rig_file(path: &Path, opts: &RigOptions) -> Result<RigOutput> {
+    let geometry = io::load(path)?;
+    let (pts, sk) = skeleton_of(path, &geometry, &opts.params)?;
+    let up = opts.up.map(|u| u.normalize()).unwrap_or(sk.up);
+    let front = match opts.front {
+        Some(f) => (f - up * f.dot(up)).normalize_or(sk.front),
+        None => (sk.front - up * sk.front.dot(up)).normalize_or(up.any_orthonormal_vector()),
+    };
+    let rig = humanoid::build_rig(&sk.skeleton, up, front, sk.height);
+    let weights = skin::nearest_bone_weights(&geometry.positions, &rig);
+    Ok(RigOutput {
+        geometry,
+        slicing_points: pts,
+        skeleton: sk,
+        rig,
+        weights,
+    })
+}
+
+/// The map from the input frame to the output frame: p ↦ scale · R (p − origin) + offset.
+pub fn output_transform(out: &RigOutput, frame: OutFrame) -> (Mat3, f32, Vec3, Vec3) {
+    match frame {
+        OutFrame::Input => (Mat3::IDENTITY, 1.0, Vec3::ZERO, Vec3::ZERO),
+        OutFrame::Gltf => {
+            let up = out.rig.up;
+            let front = out.rig.front;
+            let left = up.cross(front).normalize_or(Vec3::X);
+            // Rows: left → +X, up → +Y, front → +Z.
+            let r = Mat3::from_cols(left, up, front).transpose();
+            let scale = out.skeleton.to_metres;
+            let hips = out
+                .rig
+                .joints
+                .first()
+                .map(|j| j.position)
+                .unwrap_or(Vec3::ZERO);
+            let floor = out
+                .geometry
+                .positions
+                .iter()
+                .map(|p| p.dot(up))
+                .fold(f32::INFINITY, f32::min);
+            // Centre on the hips in x and z, feet on y = 0.
+            let hips_out = r * hips;
+            let origin = Vec3::ZERO;
+            let offset = Vec3::new(-hips_out.x * scale, -floor * scale, -hips_out.z * scale);
+            (r, scale, origin, offset)
+        }
+    }
+}
+
+/// Writes the rig as a skinned glb.
+pub fn write_rig_glb(
+    out: &RigOutput,
+    source: &Path,
+    dest: &Path,
+    opts: &RigOptions,
+    force: bool,
+) -> Result<()> {
+    let (r, scale, origin, offset) = output_transform(out, opts.frame);
+    let map = |p: Vec3| r * (p - origin) * scale + offset;
+    let mut geometry = out.geometry.clone();
+    for p in &mut geometry.positions {
+        *p = map(*p);
+    }
+    let front_out = (r * out.rig.front).normalize_or(Vec3::Z);
+    let joints: Vec<ExportJoint> = out
+        .rig
+        .joints
+        .iter()
+        .map(|j| ExportJoint {
+            name: opts.naming.name(j.bone),
+            parent: j.parent,
+            head: map(j.position),
+            tail: map(j.tail),
+            roll_hint: front_out,
+        })
+        .collect();
+    let (unit, to_m) = match opts.frame {
+        OutFrame::Input => (out.skeleton.unit, out.skeleton.to_metres),
+        OutFrame::Gltf => ("m", 1.0),
+    };
+    let confidences: serde_json::Map<String, serde_json::Value> = out
+        .rig
+        .joints
+        .iter()
+        .map(|j| (opts.naming.name(j.bone), serde_json::json!(j.confidence)))
+        .collect();
+    let extras = serde_json::json!({
+        "slicerig": {
+            "source": source.file_name().map(|s| s.to_string_lossy().to_string()).unwrap_or_default(),
+            "frame": match opts.frame { OutFrame::Input => "input", OutFrame::Gltf => "gltf" },
+            "unit": unit,
+            "to_metres": to_m,
+            "detected_unit": out.skeleton.unit,
+            "up": (r * out.rig.up).normalize_or(Vec3::Y).to_array(),
+            "front": front_out.to_array(),
+            "front_confidence": out.skeleton.front_confidence,
+            "joint_confidence": confidences,
+            "weights": "nearest bone segment (placeholder until diffusion weights)",
+        }
+    });
+    let name = source
+        .file_stem()
+        .map(|s| s.to_string_lossy().to_string())
+        .unwrap_or_else(|| "scan".into());
+    let scene = ExportScene {
+        geometry: &geometry,
+        joints: &joints,
+        weights: &out.weights,
+        mesh_name: name,
+        generator: format!("slicerig {}", env!("CARGO_PKG_VERSION")),
+        extras,
+    };
+    export::write_glb(dest, &scene, force)
+}
+
+/// The rig's joints as JSON for other tools: name, parent, head, tail (input frame or
+/// glTF frame, as the glb), and a roll reference (the direction local +Z leans to).
+pub fn rig_json(out: &RigOutput, opts: &RigOptions) -> serde_json::Value {
+    let (r, scale, origin, offset) = output_transform(out, opts.frame);
+    let map = |p: Vec3| r * (p - origin) * scale + offset;
+    let front = (r * out.rig.front).normalize_or(Vec3::Z);
+    let joints: Vec<serde_json::Value> = out
+        .rig
+        .joints
+        .iter()
+        .map(|j| {
+            serde_json::json!({
+                "name": opts.naming.name(j.bone),
+                "parent": j.parent.map(|p| opts.naming.name(out.rig.joints[p].bone)),
+                "head": map(j.position).to_array(),
+                "tail": map(j.tail).to_array(),
+                "roll_reference": front.to_array(),
+                "confidence": j.confidence,
+            })
+        })
+        .collect();
+    serde_json::json!({ "joints": joints, "up": (r * out.rig.up).normalize_or(Vec3::Y).to_array(), "front": front.to_array() })
+}
