@@ -362,30 +362,57 @@ pub fn build_rig(sk: &CurveSkeleton, up: Vec3, front: Vec3, height: f32) -> Rig 
     }
     // A limb from its tip: end joint (wrist/ankle) at `tip_len`, the middle joint at
     // the bend or by proportion, the root joint by proportion.
-    let limb = |c: &Chain, tip_len: f32, lower: f32, upper: f32| -> Limb {
+    let limb = |c: &Chain, tip_len: f32, lower: f32, upper: f32, corner: bool| -> Limb {
         let pl = reversed(c);
-        let s_end = (tip_len * h).min(pl.length() * 0.3);
-        let s_root_nominal = s_end + (lower + upper) * h;
+        let mut s_end = (tip_len * h).min(pl.length() * 0.3);
+        if corner {
+            // The ankle is the corner where the shin turns into the foot.
+            let (s, depth) = pl.bend(0.0, (2.2 * tip_len * h).min(pl.length() * 0.5));
+            if depth > 0.15 * tip_len * h {
+                s_end = s;
+            }
+        }
         let s_mid_nominal = s_end + lower * h;
-        let (s_bend, depth) = pl.bend(s_end, s_root_nominal.min(pl.length()));
-        // A bend deeper than 4 % of the limb's length is the joint; else proportions.
-        let span = (lower + upper) * h;
-        let (s_mid, conf) = if depth > 0.04 * span {
+        // The bend is looked for around the nominal middle joint only: the limb's
+        // far end curves into the body at the junction, which is no elbow or knee.
+        let window = 0.35 * lower * h;
+        let (s_bend, depth) = pl.bend(
+            s_mid_nominal - window,
+            (s_mid_nominal + window).min(pl.length()),
+        );
+        let span = 2.0 * window;
+        let (s_mid, conf) = if depth > 0.06 * span {
             (s_bend, 0.9)
         } else {
             (s_mid_nominal, 0.5)
         };
+        // The root joint (shoulder, hip) on the upper segment's axis, extended from the
+        // middle joint by its length: the chain itself bends into the torso there.
+        let mid = pl.at(s_mid);
+        let axis = (pl.at(s_mid + 0.6 * upper * h) - mid).normalize_or(Vec3::ZERO);
+        let root = if axis == Vec3::ZERO {
+            pl.at(s_mid + upper * h)
+        } else {
+            mid + axis * upper * h
+        };
         Limb {
-            root: pl.at(s_root_nominal),
-            mid: pl.at(s_mid),
+            root,
+            mid,
             end: pl.at(s_end),
             tip: pl.at(0.0),
             mid_conf: conf,
         }
     };
-    let arm = |i: usize| limb(&sk.arms[i], p::HAND, p::FOREARM, p::UPPER_ARM);
-    let leg = |i: usize| limb(&sk.legs[i], p::FOOT, p::SHIN, p::THIGH);
-    let (al, ar, lgl, lgr) = (arm(la), arm(ra), leg(ll), leg(rl));
+    let arm = |i: usize| limb(&sk.arms[i], p::HAND, p::FOREARM, p::UPPER_ARM, false);
+    let leg = |i: usize| limb(&sk.legs[i], p::FOOT, p::SHIN, p::THIGH, true);
+    let (al, ar, mut lgl, mut lgr) = (arm(la), arm(ra), leg(ll), leg(rl));
+    // The hip joints sit at the pelvis' mid-depth: front-to-back they take the torso
+    // line's place, left-right and height from the thighs.
+    for l in [&mut lgl, &mut lgr] {
+        if let Some(c) = closest_on(&torso, l.root) {
+            l.root += front * (c - l.root).dot(front);
+        }
+    }
 
     let hips = (lgl.root + lgr.root) * 0.5;
     // Spine and chest on the torso line between the hips and the neck.

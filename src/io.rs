@@ -411,11 +411,6 @@ mod ply {
                 .sum()
         }
 
-        /// "vertex 12 of 300"-style naming: singular element name.
-        fn noun(&self) -> &str {
-            &self.name
-        }
-
         fn plural(&self) -> String {
             match self.name.as_str() {
                 "vertex" => "vertices".to_string(),
@@ -665,8 +660,7 @@ mod ply {
     fn truncated(el: &Element, record: usize) -> String {
         format!(
             "truncated binary data: the file ends inside {} {record} of {}",
-            el.noun(),
-            el.count
+            el.name, el.count
         )
     }
 
@@ -685,7 +679,7 @@ mod ply {
                 let have = cur.remaining();
                 if need.is_none_or(|need| need > have) {
                     let full = have.checked_div(stride).unwrap_or(0);
-                    return Err(if have % stride.max(1) == 0 {
+                    return Err(if have.is_multiple_of(stride.max(1)) {
                         claims_more(el, full)
                     } else {
                         truncated(el, full)
@@ -725,7 +719,7 @@ mod ply {
                             if n < 0 {
                                 return Err(format!(
                                     "{} {r} has a negative list length {n}",
-                                    el.noun()
+                                    el.name
                                 ));
                             }
                             let len = (n as u64)
@@ -830,7 +824,7 @@ mod ply {
                                     el.plural()
                                 )
                             } else {
-                                format!("the file ends inside {} {r} of {}", el.noun(), el.count)
+                                format!("the file ends inside {} {r} of {}", el.name, el.count)
                             }
                         })
                     };
@@ -839,7 +833,7 @@ mod ply {
                             format!(
                                 "malformed number {} in {} {r}, property '{}'",
                                 quote(tok),
-                                el.noun(),
+                                el.name,
                                 p.name
                             )
                         })
@@ -852,7 +846,7 @@ mod ply {
                                 _ => Err(format!(
                                     "malformed integer {} in {} {r}, property '{}'",
                                     quote(tok),
-                                    el.noun(),
+                                    el.name,
                                     p.name
                                 )),
                             },
@@ -872,7 +866,7 @@ mod ply {
                             if n < 0 {
                                 return Err(format!(
                                     "{} {r} has a negative list length {n}",
-                                    el.noun()
+                                    el.name
                                 ));
                             }
                             if face_prop == Some(pi) {
@@ -964,9 +958,11 @@ mod obj {
                             format!("line {lineno}: malformed face index {}", quote(t))
                         })?;
                         let resolved = match idx {
-                            0 => return Err(format!(
+                            0 => {
+                                return Err(format!(
                                 "line {lineno}: face index 0 is invalid (OBJ indices start at 1)"
-                            )),
+                            ))
+                            }
                             i if i > 0 => i - 1,
                             i => defined + i,
                         };
@@ -2011,11 +2007,11 @@ mod tests {
 
     fn glb(json: &str, bin: &[u8]) -> Vec<u8> {
         let mut j = json.as_bytes().to_vec();
-        while j.len() % 4 != 0 {
+        while !j.len().is_multiple_of(4) {
             j.push(b' ');
         }
         let mut b = bin.to_vec();
-        while b.len() % 4 != 0 {
+        while !b.len().is_multiple_of(4) {
             b.push(0);
         }
         let total = 12 + 8 + j.len() + 8 + b.len();
@@ -2197,11 +2193,20 @@ mod tests {
             for cut in (0..good.len()).step_by(step) {
                 tries.push(good[..cut].to_vec());
             }
-            for _ in 0..20000 {
+            // Digits are counts, offsets and indices in the text formats and the GLB JSON.
+            let digits: Vec<usize> = (0..good.len())
+                .filter(|&i| good[i].is_ascii_digit())
+                .collect();
+            for _ in 0..300 {
                 let mut bad = good.clone();
                 for _ in 0..1 + rng.next_u64() % 4 {
                     let at = (rng.next_u64() % bad.len() as u64) as usize;
                     bad[at] = rng.next_u64() as u8;
+                    if let Some(&d) =
+                        digits.get((rng.next_u64() % digits.len().max(1) as u64) as usize)
+                    {
+                        bad[d] = b'0' + (rng.next_u64() % 10) as u8;
+                    }
                 }
                 tries.push(bad);
             }

@@ -160,6 +160,30 @@ pub fn section_centre(
     Some(l1_median(&pts))
 }
 
+/// Moves each point of a line to the centre of the body's cross-section across the
+/// line there (the centralisation of Table 2 applied to every skeleton candidate: a
+/// geodesic layer meets a limb obliquely near a junction, a cross-section does not).
+pub fn centre_across(
+    grid: &Grid,
+    solid: &[bool],
+    line: &[Vec3],
+    radii: &[f32],
+    band: f32,
+) -> Vec<Vec3> {
+    let n = line.len();
+    (0..n)
+        .map(|i| {
+            if n < 2 {
+                return line[i];
+            }
+            let a = line[i.saturating_sub(1)];
+            let b = line[(i + 1).min(n - 1)];
+            let r = radii.get(i).copied().unwrap_or(band) * 1.6;
+            section_centre(grid, solid, line[i], b - a, band, r.max(band)).unwrap_or(line[i])
+        })
+        .collect()
+}
+
 fn smooth(points: &mut [Vec3], passes: usize) {
     for _ in 0..passes {
         if points.len() < 3 {
@@ -189,22 +213,10 @@ pub fn build_skeleton(
 
     // Torso "M" candidates, outside points removed.
     let torso_r = remove_outside(regions, &topo.torso, grid, solid);
-    let mut torso_p = pts(&torso_r);
+    let torso_p = pts(&torso_r);
     let torso_rad = radii(&torso_r);
     // Centralise the torso line: re-centre each candidate in the section across the line.
-    let n = torso_p.len();
-    if n >= 2 {
-        let orig = torso_p.clone();
-        for i in 0..n {
-            let a = orig[i.saturating_sub(1)];
-            let b = orig[(i + 1).min(n - 1)];
-            if let Some(c) =
-                section_centre(grid, solid, orig[i], b - a, params.band, torso_rad[i] * 1.6)
-            {
-                torso_p[i] = c;
-            }
-        }
-    }
+    let mut torso_p = centre_across(grid, solid, &torso_p, &torso_rad, params.band);
     smooth(&mut torso_p, params.smoothing);
 
     let mut nodes: Vec<SkeletonNode> = torso_p
@@ -290,7 +302,7 @@ pub fn build_skeleton(
                 });
             }
         }
-        let mut line: Vec<Vec3> = p.clone();
+        let mut line = centre_across(grid, solid, p, r, params.band);
         smooth(&mut line, params.smoothing);
         for (pp, rr) in line.iter().zip(r) {
             chain.push(nodes.len());
