@@ -52,6 +52,22 @@ pub fn write_stages(
     }
     render_views(&dir.join("01_slices.png"), &s, up, front, 500)?;
 
+    // 1b. The solid body: its cells, darker the deeper they lie.
+    let mut s = Scene {
+        title: "solid body (cells by depth)".into(),
+        ..Default::default()
+    };
+    let max_depth = r.depth.iter().copied().fold(1.0f32, f32::max);
+    for (i, &inside) in r.solid.iter().enumerate() {
+        if inside {
+            let t = (r.depth[i] / max_depth).clamp(0.0, 1.0);
+            let v = (220.0 - 200.0 * t) as u8;
+            s.points
+                .push((r.frame.to_input(r.grid.centre(r.grid.cell(i))), [v, v, 255]));
+        }
+    }
+    render_views(&dir.join("01b_solid.png"), &s, up, front, 500)?;
+
     // 2. Region centres (skeleton candidates) over the points.
     let mut s = Scene {
         title: "region centres".into(),

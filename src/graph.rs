@@ -202,13 +202,39 @@ pub fn identify(regions: &[Region], root: usize, leaves: &[usize]) -> Result<Top
         part: Part::Leg,
         regions: tree_path(regions, pelvis, legs[i]),
     };
-    Ok(Topology {
+    let topo = Topology {
         root,
         torso,
         head: head_chain,
         arms: [arm_chain(0), arm_chain(1)],
         legs: [leg_chain(0), leg_chain(1)],
-    })
+    };
+    check_limbs(regions, &topo)?;
+    Ok(topo)
+}
+
+/// Checks that the named chains look like a human's: arms and legs are long and thin
+/// beside the torso. A sphere, a box or a blob can yield five extremities, but not
+/// limbs.
+pub fn check_limbs(regions: &[Region], topo: &Topology) -> Result<(), NotHuman> {
+    let median_radius = |c: &RegionChain| {
+        let mut r: Vec<f32> = c.regions.iter().map(|&i| regions[i].radius()).collect();
+        r.sort_by(f32::total_cmp);
+        r.get(r.len() / 2).copied().unwrap_or(0.0)
+    };
+    let torso = median_radius(&topo.torso).max(median_radius(&topo.head));
+    for (what, c) in [("arm", &topo.arms[0]), ("arm", &topo.arms[1]), ("leg", &topo.legs[0]), ("leg", &topo.legs[1])] {
+        let len = chain_length(regions, &c.regions);
+        let rad = median_radius(c);
+        if len < 3.0 * rad || rad > 1.2 * torso {
+            return Err(NotHuman(format!(
+                "no human limb structure: an {what} is {:.0} % as wide as the torso and {:.1} times as long as it is wide",
+                100.0 * rad / torso.max(f32::MIN_POSITIVE),
+                len / rad.max(f32::MIN_POSITIVE)
+            )));
+        }
+    }
+    Ok(())
 }
 
 fn lca(regions: &[Region], a: usize, b: usize) -> usize {
@@ -316,4 +342,73 @@ impl CurveSkeleton {
             .collect();
         roots.len() == 1
     }
+}
+
+/// Contacts (beyond the paper: an arm resting on the head or the torso, hands on
+/// the hips). Each cell's *origin* is the region its geodesic enters from (the region
+/// of the first predecessor outside its own region). Two touching cells whose origins
+/// lie far apart along the region tree close a loop through the body: they are the
+/// contact, and removing them separates the parts.
+pub fn contact_cells(
+    grid: &crate::voxel::Grid,
+    regions: &[Region],
+    region_of: &[u32],
+    pred: &[u32],
+    min_loop: f32,
+) -> Vec<usize> {
+    use std::collections::HashMap;
+    let nb = crate::voxel::neighbours26();
+    let origin: Vec<u32> = (0..region_of.len())
+        .map(|i| {
+            let r = region_of[i];
+            if r == u32::MAX {
+                return r;
+            }
+            let mut c = i;
+            for _ in 0..region_of.len() {
+                let p = pred[c];
+                if p == u32::MAX {
+                    return r;
+                }
+                if region_of[p as usize] != r {
+                    return region_of[p as usize];
+                }
+                c = p as usize;
+            }
+            r
+        })
+        .collect();
+    let mut cache: HashMap<(u32, u32), bool> = HashMap::new();
+    let mut far_apart = |a: u32, b: u32| -> bool {
+        if a == b {
+            return false;
+        }
+        let key = (a.min(b), a.max(b));
+        *cache.entry(key).or_insert_with(|| {
+            let (a, b) = (a as usize, b as usize);
+            let l = lca(regions, a, b);
+            let loop_len =
+                regions[a].min_height + regions[b].min_height - 2.0 * regions[l].min_height;
+            loop_len > min_loop
+        })
+    };
+    let mut out = Vec::new();
+    for (i, &oa) in origin.iter().enumerate() {
+        if oa == u32::MAX {
+            continue;
+        }
+        let c = grid.cell(i);
+        let touches = nb.iter().any(|(d, _)| {
+            let m = c + *d;
+            if !grid.contains(m) {
+                return false;
+            }
+            let ob = origin[grid.index(m)];
+            ob != u32::MAX && far_apart(oa, ob)
+        });
+        if touches {
+            out.push(i);
+        }
+    }
+    out
 }

@@ -160,6 +160,36 @@ pub fn section_centre(
     Some(l1_median(&pts))
 }
 
+/// `p` itself when its cell lies at least 2.5 cells deep inside the body, else the
+/// centre of the nearest such cell within `max_radius` (or `p` when there is none).
+pub fn pull_inside(grid: &Grid, depth: &[f32], p: Vec3, max_radius: f32) -> Vec3 {
+    const SAFE: f32 = 2.5;
+    if let Some(c) = grid.cell_of(p) {
+        if depth[grid.index(c)] >= SAFE {
+            return p;
+        }
+    }
+    let r = (max_radius / grid.size).ceil() as i32;
+    let c0 = ((p - grid.origin) / grid.size).floor().as_ivec3();
+    let mut best: Option<(f32, Vec3)> = None;
+    for dz in -r..=r {
+        for dy in -r..=r {
+            for dx in -r..=r {
+                let c = c0 + IVec3::new(dx, dy, dz);
+                if !grid.contains(c) || depth[grid.index(c)] < SAFE {
+                    continue;
+                }
+                let q = grid.centre(c);
+                let d = (q - p).length();
+                if d <= max_radius && best.is_none_or(|(bd, _)| d < bd) {
+                    best = Some((d, q));
+                }
+            }
+        }
+    }
+    best.map(|b| b.1).unwrap_or(p)
+}
+
 /// Moves each point of a line to the centre of the body's cross-section across the
 /// line there (the centralisation of Table 2 applied to every skeleton candidate: a
 /// geodesic layer meets a limb obliquely near a junction, a cross-section does not).
@@ -202,6 +232,7 @@ pub fn build_skeleton(
     topo: &Topology,
     grid: &Grid,
     solid: &[bool],
+    depth: &[f32],
     params: &RefineParams,
 ) -> CurveSkeleton {
     let pts = |rs: &[usize]| rs.iter().map(|&r| regions[r].centre).collect::<Vec<Vec3>>();
@@ -211,26 +242,10 @@ pub fn build_skeleton(
             .collect::<Vec<f32>>()
     };
 
-    // Torso "M" candidates, outside points removed.
-    let torso_r = remove_outside(regions, &topo.torso, grid, solid);
-    let torso_p = pts(&torso_r);
-    let torso_rad = radii(&torso_r);
-    // Centralise the torso line: re-centre each candidate in the section across the line.
-    let mut torso_p = centre_across(grid, solid, &torso_p, &torso_rad, params.band);
-    smooth(&mut torso_p, params.smoothing);
-
-    let mut nodes: Vec<SkeletonNode> = torso_p
-        .iter()
-        .zip(&torso_rad)
-        .map(|(p, r)| SkeletonNode {
-            position: *p,
-            part: Part::Torso,
-            radius: *r,
-        })
-        .collect();
-    let torso_nodes: Vec<usize> = (0..nodes.len()).collect();
-
-    // Branches: connection point on the torso by the angle rule.
+    // Branch skeleton candidates, outside points removed. The first regions after a
+    // junction are wide caps spanning the junction (shoulders, crotch): they are
+    // dropped until the region is no wider than the limb itself, and the gap is
+    // bridged by interpolation points below.
     let branches: [&RegionChain; 5] = [
         &topo.head,
         &topo.arms[0],
@@ -238,33 +253,108 @@ pub fn build_skeleton(
         &topo.legs[0],
         &topo.legs[1],
     ];
-    let mut conn: Vec<usize> = Vec::new();
     let mut branch_pts: Vec<(Vec<Vec3>, Vec<f32>)> = Vec::new();
     for b in branches {
-        let rs = remove_outside(regions, b, grid, solid);
-        // Skip the junction region itself: it belongs to the torso.
-        let rs: Vec<usize> = rs.into_iter().skip(1).collect();
-        let p = pts(&rs);
-        let r = radii(&rs);
-        let q = p.first().copied().unwrap_or(torso_p[0]);
-        let q2 = p.get(2).or(p.get(1)).copied().unwrap_or(q + Vec3::Y);
-        let c = connection_point(q, q2, &torso_p, params.search_distance, params.search_step)
-            .unwrap_or(0);
-        conn.push(c);
-        branch_pts.push((p, r));
+        let rs: Vec<usize> = remove_outside(regions, b, grid, solid)
+            .into_iter()
+            .skip(1)
+            .collect();
+        let mut areas: Vec<f32> = rs.iter().map(|&r| regions[r].area).collect();
+        areas.sort_by(f32::total_cmp);
+        let median = areas.get(areas.len() / 2).copied().unwrap_or(0.0);
+        let limit = rs.len() * 2 / 5;
+        let skip = if b.part == Part::Head {
+            // The head branch starts at the neck: its narrowest place in the lower half.
+            rs.iter()
+                .take((rs.len() / 2).max(1))
+                .enumerate()
+                .min_by(|a, b| regions[*a.1].area.total_cmp(&regions[*b.1].area))
+                .map(|(i, _)| i)
+                .unwrap_or(0)
+        } else {
+            rs.iter()
+                .take(limit)
+                .take_while(|&&r| regions[r].area > 1.6 * median)
+                .count()
+        };
+        let rs = &rs[skip..];
+        branch_pts.push((pts(rs), radii(rs)));
     }
 
-    // Bifurcation merging (Fig. 16): connection points of the head and the arms (the
-    // upper cluster) that lie close together are replaced by the one highest along
-    // the torso; likewise the legs' at the pelvis end.
-    for group in [[0usize, 1, 2].as_slice(), [3usize, 4].as_slice()] {
-        let top = group.iter().map(|&g| conn[g]).max().unwrap_or(0);
-        let bottom = group.iter().map(|&g| conn[g]).min().unwrap_or(0);
-        for &g in group {
-            let target = if group.len() == 3 { top } else { bottom };
-            if (torso_p[conn[g]] - torso_p[target]).length() <= params.merge_distance {
-                conn[g] = target;
+    // The torso line (the main part "M"): interpolation points from the pelvis (the
+    // region where the legs part, moved up a layer) to the neck (the head branch's
+    // first clean point), each centred in the torso's cross-section (Table 2).
+    let pelvis = regions[topo.torso.regions[0]].centre;
+    let neck = branch_pts[0].0.first().copied().unwrap_or(pelvis + Vec3::Y);
+    let axis = neck - pelvis;
+    let dir = axis.normalize_or(Vec3::Y);
+    let mut torso_radii: Vec<f32> = topo
+        .torso
+        .regions
+        .iter()
+        .map(|&r| regions[r].radius())
+        .collect();
+    torso_radii.sort_by(f32::total_cmp);
+    let torso_radius = torso_radii
+        .get(torso_radii.len() / 2)
+        .copied()
+        .unwrap_or(params.band);
+    let start = pelvis + dir * params.band;
+    let m = ((neck - start).length() / params.band).round().max(6.0) as usize;
+    let mut torso_p: Vec<Vec3> = (0..=m)
+        .map(|i| {
+            let q = start.lerp(neck, i as f32 / m as f32);
+            if i == m {
+                return q;
             }
+            section_centre(grid, solid, q, dir, params.band, torso_radius * 1.3).unwrap_or(q)
+        })
+        .collect();
+    smooth(&mut torso_p, params.smoothing);
+    let mut nodes: Vec<SkeletonNode> = torso_p
+        .iter()
+        .map(|p| SkeletonNode {
+            position: *p,
+            part: Part::Torso,
+            radius: torso_radius,
+        })
+        .collect();
+    let torso_nodes: Vec<usize> = (0..nodes.len()).collect();
+    // The head starts where the torso line ends.
+    if let Some((hp, hr)) = branch_pts.first_mut() {
+        if !hp.is_empty() {
+            hp.remove(0);
+            hr.remove(0);
+        }
+    }
+
+    // Connection points on the torso by the angle rule (eqs. 3–7).
+    let mut conn: Vec<usize> = Vec::new();
+    for (k, (p, _)) in branch_pts.iter().enumerate() {
+        if k == 0 {
+            conn.push(torso_p.len() - 1);
+            continue;
+        }
+        let q = p.first().copied().unwrap_or(torso_p[0]);
+        let q2 = p.get(2).or(p.get(1)).copied().unwrap_or(q + Vec3::Y);
+        conn.push(
+            connection_point(q, q2, &torso_p, params.search_distance, params.search_step)
+                .unwrap_or(0),
+        );
+    }
+
+    // Bifurcation merging (Fig. 16): the arms' connection points, when close, become
+    // one (the higher: the base of the neck); the legs' one (the pelvis). The head
+    // continues the torso line, so its end is not merged with the arms'.
+    for (a, b, upper) in [(1usize, 2usize, true), (3, 4, false)] {
+        let target = if upper {
+            conn[a].max(conn[b])
+        } else {
+            conn[a].min(conn[b])
+        };
+        if (torso_p[conn[a]] - torso_p[conn[b]]).length() <= params.merge_distance {
+            conn[a] = target;
+            conn[b] = target;
         }
     }
     // The head always leaves from the top of the torso and the legs from its bottom:
@@ -346,6 +436,17 @@ pub fn build_skeleton(
         arms: [arm0, arm1],
         legs: [leg0, leg1],
     };
+    // Skeleton point regularisation (§4.3): a point outside the body — between the
+    // thighs at the crotch, across a shoulder, at a fingertip — moves to the nearest
+    // place safely inside instead of being dropped, so the chains stay whole.
+    for n in &mut sk.nodes {
+        n.position = pull_inside(
+            grid,
+            depth,
+            n.position,
+            (n.radius * 3.0).max(grid.size * 4.0),
+        );
+    }
     sk.rebuild_edges();
     sk
 }
@@ -371,13 +472,12 @@ mod tests {
     #[test]
     fn section_centre_of_a_cylinder() {
         let grid = Grid::covering(Vec3::splat(-1.0), Vec3::splat(1.0), 0.05);
-        let mut solid = vec![false; grid.len()];
-        for i in 0..grid.len() {
-            let p = grid.centre(grid.cell(i));
-            if (p.x - 0.2).powi(2) + p.z.powi(2) < 0.3f32.powi(2) {
-                solid[i] = true;
-            }
-        }
+        let solid: Vec<bool> = (0..grid.len())
+            .map(|i| {
+                let p = grid.centre(grid.cell(i));
+                (p.x - 0.2).powi(2) + p.z.powi(2) < 0.3f32.powi(2)
+            })
+            .collect();
         let c = section_centre(&grid, &solid, Vec3::new(0.0, 0.1, 0.1), Vec3::Y, 0.1, 0.6).unwrap();
         assert!((c.x - 0.2).abs() < 0.03 && c.z.abs() < 0.03, "{c}");
     }

@@ -85,12 +85,12 @@ pub fn grow_regions(grid: &Grid, layers: &Layers) -> (Vec<Region>, Vec<u32>) {
     }
     // Each region grows from the region that holds the predecessor of its entry cell:
     // the geodesic tree of the cells becomes a tree of regions.
-    for r in 0..regions.len() {
-        let p = layers.pred[regions[r].entry_cell as usize];
+    for (r, region) in regions.iter_mut().enumerate() {
+        let p = layers.pred[region.entry_cell as usize];
         if p != u32::MAX {
             let pr = region_of[p as usize];
             if pr != u32::MAX && pr as usize != r {
-                regions[r].parent = Some(pr as usize);
+                region.parent = Some(pr as usize);
             }
         }
     }

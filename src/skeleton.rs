@@ -41,6 +41,8 @@ pub struct Stages {
     pub extent: f32,
     pub grid: Grid,
     pub solid: Vec<bool>,
+    /// Depth of each cell of the full body (cells to the outside).
+    pub depth: Vec<f32>,
     pub layers: Layers,
     pub regions: Vec<Region>,
     pub region_of: Vec<u32>,
@@ -112,7 +114,7 @@ pub fn decompose(points: &[Vec3], params: &SkeletonParams) -> Result<Stages, Ske
     };
     let pca = oriented_pca(points);
     let [l1, l2, l3] = pca.eigenvalues;
-    if !(l1 > 0.0) || l2 < l1 * 1e-4 {
+    if l1.is_nan() || l1 <= 0.0 || l2 < l1 * 1e-4 {
         return Err(SkeletonError(
             "the points lie on a line, not on a body".into(),
         ));
@@ -135,7 +137,8 @@ pub fn decompose(points: &[Vec3], params: &SkeletonParams) -> Result<Stages, Ske
     let filled = occ.iter().filter(|&&o| o).count().max(1);
     let per_cell = local.len() as f32 / filled as f32;
     if per_cell < 3.0 {
-        size *= (3.0 / per_cell).sqrt().min(4.0);
+        // Coarser cells until the surface closes (at most 24 across the extent).
+        size = (size * (3.0 / per_cell).sqrt()).min(extent / 24.0);
         grid = Grid::covering(lo, hi, size);
         occ = voxel::occupancy(&grid, &local);
     }
@@ -149,6 +152,25 @@ pub fn decompose(points: &[Vec3], params: &SkeletonParams) -> Result<Stages, Ske
     let solid = voxel::solid_fill(&grid, &surface, dirs);
     let solid = voxel::keep_large_components(&grid, &solid, 1.0);
     tick("solid");
+    // A body whose surface did not close (too sparse, or torn open) fills only a part
+    // of what the points span.
+    let span = |set: &[bool]| {
+        let (mut lo_y, mut hi_y) = (i32::MAX, i32::MIN);
+        for (i, &v) in set.iter().enumerate() {
+            if v {
+                let y = grid.cell(i).y;
+                lo_y = lo_y.min(y);
+                hi_y = hi_y.max(y);
+            }
+        }
+        (hi_y - lo_y + 1).max(0) as f32
+    };
+    if span(&solid) < 0.7 * span(&surface) {
+        return Err(SkeletonError(format!(
+            "the surface does not close into a body: the solid fills {:.0} % of the points' length (too sparse or torn open)",
+            100.0 * span(&solid) / span(&surface).max(1.0)
+        )));
+    }
     let depth = voxel::depth(&grid, &solid);
     tick("depth");
     let thickness = slice::layer_thickness(extent, params.layers).max(grid.size * 1.8);
@@ -169,8 +191,32 @@ pub fn decompose(points: &[Vec3], params: &SkeletonParams) -> Result<Stages, Ske
         if !core[root] {
             break;
         }
-        let layers = slice::slice(&grid, &core, root, Slicing::Geodesic, thickness);
-        let (regions, region_of) = regions::grow_regions(&grid, &layers);
+        let mut core = core;
+        let (mut layers, mut regions, mut region_of);
+        let mut cuts = 0;
+        loop {
+            layers = slice::slice(&grid, &core, root, Slicing::Geodesic, thickness);
+            (regions, region_of) = regions::grow_regions(&grid, &layers);
+            // Cut contacts between parts far apart along the body, then slice again.
+            let contact =
+                graph::contact_cells(&grid, &regions, &region_of, &layers.pred, 0.25 * extent);
+            if std::env::var_os("SLICERIG_TIMING").is_some() {
+                eprintln!("peel {peel} cut {cuts}: {} contact cells", contact.len());
+            }
+            if contact.is_empty() || cuts == 3 {
+                break;
+            }
+            for i in contact {
+                if i != root {
+                    core[i] = false;
+                }
+            }
+            core = voxel::keep_large_components(&grid, &core, 1.0);
+            cuts += 1;
+            if !core[root] {
+                break;
+            }
+        }
         let root_region = region_of[root] as usize;
         let leaves = graph::extremities(&regions, root_region, 0.08 * extent, 5);
         tick("layers and regions");
@@ -188,6 +234,7 @@ pub fn decompose(points: &[Vec3], params: &SkeletonParams) -> Result<Stages, Ske
         extent,
         grid,
         solid,
+        depth,
         layers,
         regions,
         region_of,
@@ -223,7 +270,7 @@ pub fn skeletonize(
         band: thickness,
         smoothing: 2,
     };
-    let local_sk = refine::build_skeleton(regions, &topo, grid, solid, &rp);
+    let local_sk = refine::build_skeleton(regions, &topo, grid, solid, &stages.depth, &rp);
 
     // Up: from the feet to the head. Front: the feet point forward.
     let pos = |c: &graph::Chain, k: usize| local_sk.nodes[c.nodes[k]].position;

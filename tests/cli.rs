@@ -1,0 +1,175 @@
+//! The command line as a user meets it: bad input gets one clear line and exit 2,
+//! outputs are never partial, inputs and existing files are never overwritten.
+
+mod common;
+use common::*;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn bin() -> &'static str {
+    env!("CARGO_BIN_EXE_slicerig")
+}
+
+fn tmpdir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("slicerig-cli-{name}"));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).expect("temp dir");
+    d
+}
+
+/// Runs `slicerig rig INPUT -o OUT`; returns (exit code, stderr).
+fn rig(input: &Path, out: &Path, extra: &[&str]) -> (i32, String) {
+    let o = Command::new(bin()).arg("rig").arg(input).arg("-o").arg(out).args(extra).output().expect("run");
+    (o.status.code().unwrap_or(-1), String::from_utf8_lossy(&o.stderr).to_string())
+}
+
+fn write_ply_xyz(path: &Path, pts: &[[f32; 3]]) {
+    let mut data = format!(
+        "ply\nformat binary_little_endian 1.0\nelement vertex {}\nproperty float x\nproperty float y\nproperty float z\nend_header\n",
+        pts.len()
+    )
+    .into_bytes();
+    for p in pts {
+        for c in p {
+            data.extend_from_slice(&c.to_le_bytes());
+        }
+    }
+    std::fs::write(path, data).expect("write");
+}
+
+fn lcg(seed: &mut u64) -> f32 {
+    *seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+    ((*seed >> 40) as f32) / ((1u64 << 24) as f32)
+}
+
+#[test]
+fn bad_inputs_get_one_line_exit_2_and_no_output() {
+    let d = tmpdir("bad");
+    let mut s = 7u64;
+    let sphere: Vec<[f32; 3]> = (0..5000)
+        .map(|_| {
+            let v = glam::Vec3::new(lcg(&mut s) - 0.5, lcg(&mut s) - 0.5, lcg(&mut s) - 0.5).normalize_or(glam::Vec3::X);
+            v.to_array()
+        })
+        .collect();
+    let boxed: Vec<[f32; 3]> = (0..5000)
+        .map(|i| {
+            let mut p = [lcg(&mut s) * 0.4, lcg(&mut s) * 0.6, lcg(&mut s) * 0.3];
+            p[i % 3] = if lcg(&mut s) < 0.5 { 0.0 } else { [0.4, 0.6, 0.3][i % 3] };
+            p
+        })
+        .collect();
+    let plane: Vec<[f32; 3]> = (0..2000).map(|_| [lcg(&mut s), lcg(&mut s), 0.0]).collect();
+    let line: Vec<[f32; 3]> = (0..2000).map(|_| [lcg(&mut s); 3]).collect();
+    let ten: Vec<[f32; 3]> = (0..10).map(|i| [i as f32, 0.5, 1.0]).collect();
+    let mut nan = sphere.clone();
+    nan[17][1] = f32::NAN;
+    let mut inf = sphere.clone();
+    inf[3][0] = f32::INFINITY;
+    write_ply_xyz(&d.join("sphere.ply"), &sphere);
+    write_ply_xyz(&d.join("box.ply"), &boxed);
+    write_ply_xyz(&d.join("plane.ply"), &plane);
+    write_ply_xyz(&d.join("line.ply"), &line);
+    write_ply_xyz(&d.join("ten.ply"), &ten);
+    write_ply_xyz(&d.join("nan.ply"), &nan);
+    write_ply_xyz(&d.join("inf.ply"), &inf);
+    std::fs::write(d.join("empty.ply"), b"").expect("write");
+    std::fs::write(
+        d.join("header_only.ply"),
+        b"ply\nformat binary_little_endian 1.0\nelement vertex 100\nproperty float x\nproperty float y\nproperty float z\nend_header\n",
+    )
+    .expect("write");
+    let full = std::fs::read(samples().join("scan.ply")).expect("sample");
+    std::fs::write(d.join("truncated.ply"), &full[..full.len() / 2]).expect("write");
+    std::fs::write(d.join("notes.txt"), b"hello, this is not a scan\n").expect("write");
+    std::fs::write(d.join("faces_past.obj"), b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n").expect("write");
+    let cases = [
+        ("missing.ply", "not found"),
+        ("empty.ply", "empty"),
+        ("header_only.ply", ""),
+        ("truncated.ply", ""),
+        ("notes.txt", ""),
+        ("faces_past.obj", ""),
+        ("nan.ply", "NaN"),
+        ("inf.ply", "infinite"),
+        ("ten.ply", "10 points"),
+        ("plane.ply", "plane"),
+        ("line.ply", "line"),
+        ("sphere.ply", ""),
+        ("box.ply", ""),
+    ];
+    for (file, needle) in cases {
+        let input = d.join(file);
+        let out = d.join(format!("{file}.glb"));
+        let (code, err) = rig(&input, &out, &[]);
+        assert_eq!(code, 2, "{file}: exit {code}, stderr {err}");
+        assert!(!err.contains("panicked"), "{file}: {err}");
+        assert_eq!(err.trim().lines().count(), 1, "{file}: not one line: {err}");
+        assert!(err.contains(file), "{file}: the message does not name the file: {err}");
+        assert!(err.to_lowercase().contains(&needle.to_lowercase()), "{file}: {err}");
+        assert!(!out.exists(), "{file}: an output was written");
+        let leftovers: Vec<_> = std::fs::read_dir(&d)
+            .expect("dir")
+            .filter_map(|e| e.ok())
+            .filter(|e| e.file_name().to_string_lossy().contains(".tmp"))
+            .collect();
+        assert!(leftovers.is_empty(), "{file}: temporary files left");
+    }
+}
+
+#[test]
+fn outputs_are_not_overwritten_without_force_and_the_input_never() {
+    let d = tmpdir("force");
+    let input = d.join("scan.ply");
+    std::fs::copy(samples().join("scan.ply"), &input).expect("copy");
+    let before = std::fs::read(&input).expect("read");
+    let out = d.join("out.glb");
+    std::fs::write(&out, b"precious").expect("write");
+    let (code, err) = rig(&input, &out, &[]);
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("--force"), "{err}");
+    assert_eq!(std::fs::read(&out).expect("read"), b"precious");
+    let (code, err) = rig(&input, &out, &["--force"]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(&std::fs::read(&out).expect("read")[..4], b"glTF");
+    let (code, err) = rig(&input, &input, &["--force"]);
+    assert_eq!(code, 1, "{err}");
+    assert_eq!(std::fs::read(&input).expect("read"), before, "the input changed");
+}
+
+#[test]
+fn same_input_same_bytes() {
+    let d = tmpdir("det");
+    let a = d.join("a.glb");
+    let b = d.join("b.glb");
+    assert_eq!(rig(&samples().join("mesh.obj"), &a, &[]).0, 0);
+    assert_eq!(rig(&samples().join("mesh.obj"), &b, &[]).0, 0);
+    assert_eq!(std::fs::read(a).expect("a"), std::fs::read(b).expect("b"));
+}
+
+#[test]
+fn skeleton_command_writes_json_and_debug_pictures() {
+    let d = tmpdir("skel");
+    let out = d.join("skeleton.json");
+    let dbg = d.join("debug");
+    let o = Command::new(bin())
+        .args(["skeleton"])
+        .arg(samples().join("scan.ply"))
+        .arg("-o")
+        .arg(&out)
+        .arg("--debug-dir")
+        .arg(&dbg)
+        .output()
+        .expect("run");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&out).expect("json")).expect("parse");
+    let nodes = v["nodes"].as_array().expect("nodes");
+    let ends = nodes.iter().filter(|n| n["degree"] == 1).count();
+    assert_eq!(ends, 5);
+    assert_eq!(v["unit"], "m");
+    assert!(v["up"][1].as_f64().unwrap_or(0.0) > 0.98);
+    for png in ["01_slices.png", "01b_solid.png", "02_centres.png", "03_initial.png", "04_skeleton.png"] {
+        let bytes = std::fs::read(dbg.join(png)).expect(png);
+        assert_eq!(&bytes[1..4], b"PNG");
+    }
+}
