@@ -223,7 +223,12 @@ pub fn check_limbs(regions: &[Region], topo: &Topology) -> Result<(), NotHuman> 
         r.get(r.len() / 2).copied().unwrap_or(0.0)
     };
     let torso = median_radius(&topo.torso).max(median_radius(&topo.head));
-    for (what, c) in [("arm", &topo.arms[0]), ("arm", &topo.arms[1]), ("leg", &topo.legs[0]), ("leg", &topo.legs[1])] {
+    for (what, c) in [
+        ("arm", &topo.arms[0]),
+        ("arm", &topo.arms[1]),
+        ("leg", &topo.legs[0]),
+        ("leg", &topo.legs[1]),
+    ] {
         let len = chain_length(regions, &c.regions);
         let rad = median_radius(c);
         if len < 3.0 * rad || rad > 1.2 * torso {

@@ -19,8 +19,18 @@ fn tmpdir(name: &str) -> PathBuf {
 
 /// Runs `slicerig rig INPUT -o OUT`; returns (exit code, stderr).
 fn rig(input: &Path, out: &Path, extra: &[&str]) -> (i32, String) {
-    let o = Command::new(bin()).arg("rig").arg(input).arg("-o").arg(out).args(extra).output().expect("run");
-    (o.status.code().unwrap_or(-1), String::from_utf8_lossy(&o.stderr).to_string())
+    let o = Command::new(bin())
+        .arg("rig")
+        .arg(input)
+        .arg("-o")
+        .arg(out)
+        .args(extra)
+        .output()
+        .expect("run");
+    (
+        o.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&o.stderr).to_string(),
+    )
 }
 
 fn write_ply_xyz(path: &Path, pts: &[[f32; 3]]) {
@@ -38,7 +48,9 @@ fn write_ply_xyz(path: &Path, pts: &[[f32; 3]]) {
 }
 
 fn lcg(seed: &mut u64) -> f32 {
-    *seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+    *seed = seed
+        .wrapping_mul(6364136223846793005)
+        .wrapping_add(1442695040888963407);
     ((*seed >> 40) as f32) / ((1u64 << 24) as f32)
 }
 
@@ -48,14 +60,19 @@ fn bad_inputs_get_one_line_exit_2_and_no_output() {
     let mut s = 7u64;
     let sphere: Vec<[f32; 3]> = (0..5000)
         .map(|_| {
-            let v = glam::Vec3::new(lcg(&mut s) - 0.5, lcg(&mut s) - 0.5, lcg(&mut s) - 0.5).normalize_or(glam::Vec3::X);
+            let v = glam::Vec3::new(lcg(&mut s) - 0.5, lcg(&mut s) - 0.5, lcg(&mut s) - 0.5)
+                .normalize_or(glam::Vec3::X);
             v.to_array()
         })
         .collect();
     let boxed: Vec<[f32; 3]> = (0..5000)
         .map(|i| {
             let mut p = [lcg(&mut s) * 0.4, lcg(&mut s) * 0.6, lcg(&mut s) * 0.3];
-            p[i % 3] = if lcg(&mut s) < 0.5 { 0.0 } else { [0.4, 0.6, 0.3][i % 3] };
+            p[i % 3] = if lcg(&mut s) < 0.5 {
+                0.0
+            } else {
+                [0.4, 0.6, 0.3][i % 3]
+            };
             p
         })
         .collect();
@@ -82,7 +99,11 @@ fn bad_inputs_get_one_line_exit_2_and_no_output() {
     let full = std::fs::read(samples().join("scan.ply")).expect("sample");
     std::fs::write(d.join("truncated.ply"), &full[..full.len() / 2]).expect("write");
     std::fs::write(d.join("notes.txt"), b"hello, this is not a scan\n").expect("write");
-    std::fs::write(d.join("faces_past.obj"), b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n").expect("write");
+    std::fs::write(
+        d.join("faces_past.obj"),
+        b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n",
+    )
+    .expect("write");
     let cases = [
         ("missing.ply", "not found"),
         ("empty.ply", "empty"),
@@ -105,8 +126,14 @@ fn bad_inputs_get_one_line_exit_2_and_no_output() {
         assert_eq!(code, 2, "{file}: exit {code}, stderr {err}");
         assert!(!err.contains("panicked"), "{file}: {err}");
         assert_eq!(err.trim().lines().count(), 1, "{file}: not one line: {err}");
-        assert!(err.contains(file), "{file}: the message does not name the file: {err}");
-        assert!(err.to_lowercase().contains(&needle.to_lowercase()), "{file}: {err}");
+        assert!(
+            err.contains(file),
+            "{file}: the message does not name the file: {err}"
+        );
+        assert!(
+            err.to_lowercase().contains(&needle.to_lowercase()),
+            "{file}: {err}"
+        );
         assert!(!out.exists(), "{file}: an output was written");
         let leftovers: Vec<_> = std::fs::read_dir(&d)
             .expect("dir")
@@ -134,7 +161,11 @@ fn outputs_are_not_overwritten_without_force_and_the_input_never() {
     assert_eq!(&std::fs::read(&out).expect("read")[..4], b"glTF");
     let (code, err) = rig(&input, &input, &["--force"]);
     assert_eq!(code, 1, "{err}");
-    assert_eq!(std::fs::read(&input).expect("read"), before, "the input changed");
+    assert_eq!(
+        std::fs::read(&input).expect("read"),
+        before,
+        "the input changed"
+    );
 }
 
 #[test]
@@ -162,13 +193,20 @@ fn skeleton_command_writes_json_and_debug_pictures() {
         .output()
         .expect("run");
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&out).expect("json")).expect("parse");
+    let v: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(&out).expect("json")).expect("parse");
     let nodes = v["nodes"].as_array().expect("nodes");
     let ends = nodes.iter().filter(|n| n["degree"] == 1).count();
     assert_eq!(ends, 5);
     assert_eq!(v["unit"], "m");
     assert!(v["up"][1].as_f64().unwrap_or(0.0) > 0.98);
-    for png in ["01_slices.png", "01b_solid.png", "02_centres.png", "03_initial.png", "04_skeleton.png"] {
+    for png in [
+        "01_slices.png",
+        "01b_solid.png",
+        "02_centres.png",
+        "03_initial.png",
+        "04_skeleton.png",
+    ] {
         let bytes = std::fs::read(dbg.join(png)).expect(png);
         assert_eq!(&bytes[1..4], b"PNG");
     }
