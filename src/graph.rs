@@ -280,6 +280,10 @@ pub struct CurveSkeleton {
     pub head: Chain,
     pub arms: [Chain; 2],
     pub legs: [Chain; 2],
+    /// The body's surface at the end of each branch — head top, fingertips, toe tips —
+    /// in the order head, arms[0], arms[1], legs[0], legs[1]. Not skeleton nodes: they
+    /// lie on the surface, not inside.
+    pub tips: [Vec3; 5],
 }
 
 impl CurveSkeleton {

@@ -256,6 +256,22 @@ impl Polyline {
         };
         a.lerp(b, t)
     }
+    /// The first point whose straight-line distance from the start reaches `d`
+    /// (interpolated along the segment that crosses it; the end if none does).
+    fn at_distance_from_start(&self, d: f32) -> Vec3 {
+        let Some(&start) = self.pts.first() else {
+            return Vec3::ZERO;
+        };
+        for w in self.pts.windows(2) {
+            let (da, db) = ((w[0] - start).length(), (w[1] - start).length());
+            if da < d && db >= d {
+                let t = if db > da { (d - da) / (db - da) } else { 0.0 };
+                return w[0].lerp(w[1], t);
+            }
+        }
+        *self.pts.last().unwrap_or(&start)
+    }
+
     /// The point of strongest bend between arc lengths `lo` and `hi`, with the bend's
     /// depth (distance from the chord) — for elbows and knees.
     fn bend(&self, lo: f32, hi: f32) -> (f32, f32) {
@@ -280,27 +296,58 @@ fn chain_polyline(sk: &CurveSkeleton, c: &Chain) -> Polyline {
     Polyline::new(sk.chain_points(c))
 }
 
-/// Proportions of an adult body as fractions of standing height (anthropometric
-/// averages; the elbow and knee move to the limb's bend where it has one).
+/// Proportions of an adult body as fractions of standing height, measured from the
+/// surface tips (head top, fingertips, toe tips): medians over the dev bodies (four
+/// MakeHuman shapes), in line with anthropometric tables. The elbow and knee move to
+/// the limb's bend where it has one, the ankle to the shin–foot corner.
 mod proportion {
     /// Head top to skull base (the head joint).
-    pub const HEAD: f32 = 0.085;
+    pub const HEAD: f32 = 0.092;
     /// Head top to the base of the neck.
-    pub const NECK: f32 = 0.145;
+    pub const NECK: f32 = 0.154;
     /// Fingertip to wrist.
-    pub const HAND: f32 = 0.105;
+    pub const HAND: f32 = 0.111;
     /// Wrist to elbow, elbow to shoulder.
-    pub const FOREARM: f32 = 0.142;
-    pub const UPPER_ARM: f32 = 0.143;
-    /// Toe tip to ankle, along the foot's centre line.
+    pub const FOREARM: f32 = 0.143;
+    pub const UPPER_ARM: f32 = 0.145;
+    /// Toe tip to ankle.
     pub const FOOT: f32 = 0.115;
     /// Ankle to knee, knee to hip.
-    pub const SHIN: f32 = 0.243;
-    pub const THIGH: f32 = 0.245;
+    pub const SHIN: f32 = 0.244;
+    pub const THIGH: f32 = 0.246;
+    /// How far the spine (and the hip joints, neck and skull base on it) lies behind
+    /// the torso's geometric centre line.
+    pub const SPINE_BACK: f32 = 0.011;
+}
+
+/// Leg chain length (pelvis junction to toe tip, along the skeleton) over standing
+/// height, and head + torso + leg chain length over standing height: both hold in any
+/// pose, unlike the extent along up (a crouch is shorter, a raised arm taller).
+const LEG_CHAIN: f32 = 0.645;
+const BODY_CHAIN: f32 = 1.14;
+
+/// Standing height from three estimates, robust to pose: the top of the head over the
+/// floor (`head_top_height`, exact when standing), and the leg and body chain lengths
+/// by proportion. The median of the three.
+pub fn stature(sk: &CurveSkeleton, head_top_height: f32) -> f32 {
+    let len = |c: &Chain| chain_polyline(sk, c).length();
+    let leg = 0.5 * (len(&sk.legs[0]) + len(&sk.legs[1]));
+    let body = len(&sk.head) + len(&sk.torso) + leg;
+    let mut e = [head_top_height, leg / LEG_CHAIN, body / BODY_CHAIN];
+    e.sort_by(f32::total_cmp);
+    e[1]
+}
+
+/// The body's up from a rig: from the ankles to the base of the neck, which stays
+/// vertical in standing, walking and crouching poses alike.
+pub fn rig_up(rig: &Rig) -> Option<Vec3> {
+    let p = |b: Bone| rig.get(b).map(|j| j.position);
+    let ankles = (p(Bone::LeftFoot)? + p(Bone::RightFoot)?) * 0.5;
+    (p(Bone::Neck)? - ankles).try_normalize()
 }
 
 /// Builds the rig from a curve skeleton. `up` and `front` are unit vectors in the
-/// skeleton's frame; `height` the standing height.
+/// skeleton's frame; `height` the standing height (see [`stature`]).
 pub fn build_rig(sk: &CurveSkeleton, up: Vec3, front: Vec3, height: f32) -> Rig {
     use proportion as p;
     let h = height;
@@ -324,14 +371,17 @@ pub fn build_rig(sk: &CurveSkeleton, up: Vec3, front: Vec3, height: f32) -> Rig 
     };
 
     // Polylines from the extremity inwards: s = 0 at the tip.
-    let reversed = |c: &Chain| {
+    // From the branch's surface tip inwards.
+    let reversed = |c: &Chain, tip: Vec3| {
         let mut pts = sk.chain_points(c);
+        pts.push(tip);
         pts.reverse();
         Polyline::new(pts)
     };
     // Head chain continued down the torso, so the neck can lie below the junction.
     let head_down = {
         let mut pts = sk.chain_points(&sk.head);
+        pts.push(sk.tips[0]);
         pts.reverse();
         let mut t = sk.chain_points(&sk.torso);
         t.reverse();
@@ -339,8 +389,10 @@ pub fn build_rig(sk: &CurveSkeleton, up: Vec3, front: Vec3, height: f32) -> Rig 
         Polyline::new(pts)
     };
     let head_top = head_down.at(0.0);
-    let head = head_down.at(p::HEAD * h);
-    let neck = head_down.at(p::NECK * h);
+    // By straight distance from the top, not arc length: the line through the neck
+    // wiggles where the shoulders join.
+    let head = head_down.at_distance_from_start(p::HEAD * h);
+    let neck = head_down.at_distance_from_start(p::NECK * h);
 
     let mut joints: Vec<Joint> = Vec::new();
     let mut put = |bone: Bone, position: Vec3, tail: Vec3, confidence: f32| {
@@ -362,8 +414,8 @@ pub fn build_rig(sk: &CurveSkeleton, up: Vec3, front: Vec3, height: f32) -> Rig 
     }
     // A limb from its tip: end joint (wrist/ankle) at `tip_len`, the middle joint at
     // the bend or by proportion, the root joint by proportion.
-    let limb = |c: &Chain, tip_len: f32, lower: f32, upper: f32, corner: bool| -> Limb {
-        let pl = reversed(c);
+    let limb = |c: &Chain, tip: Vec3, tip_len: f32, lower: f32, upper: f32, corner: bool| -> Limb {
+        let pl = reversed(c, tip);
         let mut s_end = (tip_len * h).min(pl.length() * 0.3);
         if corner {
             // The ankle is the corner where the shin turns into the foot.
@@ -403,23 +455,45 @@ pub fn build_rig(sk: &CurveSkeleton, up: Vec3, front: Vec3, height: f32) -> Rig 
             mid_conf: conf,
         }
     };
-    let arm = |i: usize| limb(&sk.arms[i], p::HAND, p::FOREARM, p::UPPER_ARM, false);
-    let leg = |i: usize| limb(&sk.legs[i], p::FOOT, p::SHIN, p::THIGH, true);
+    let arm = |i: usize| {
+        limb(
+            &sk.arms[i],
+            sk.tips[1 + i],
+            p::HAND,
+            p::FOREARM,
+            p::UPPER_ARM,
+            false,
+        )
+    };
+    let leg = |i: usize| {
+        limb(
+            &sk.legs[i],
+            sk.tips[3 + i],
+            p::FOOT,
+            p::SHIN,
+            p::THIGH,
+            true,
+        )
+    };
     let (al, ar, mut lgl, mut lgr) = (arm(la), arm(ra), leg(ll), leg(rl));
-    // The hip joints sit at the pelvis' mid-depth: front-to-back they take the torso
-    // line's place, left-right and height from the thighs.
+    // The spine runs behind the torso's centre line, and the hip joints, the neck and
+    // the skull base with it: the centre line moved back by SPINE_BACK of the height.
+    let back = -front * p::SPINE_BACK * h;
+    // The hip joints: front-to-back at the spine's depth, left-right and height from
+    // the thighs.
     for l in [&mut lgl, &mut lgr] {
         if let Some(c) = closest_on(&torso, l.root) {
-            l.root += front * (c - l.root).dot(front);
+            l.root += front * (c - l.root).dot(front) + back;
         }
     }
+    let (neck, head) = (neck + back, head + back);
 
     let hips = (lgl.root + lgr.root) * 0.5;
     // Spine and chest on the torso line between the hips and the neck.
     let spine = hips.lerp(neck, 0.3);
     let chest = hips.lerp(neck, 0.62);
-    let spine = closest_on(&torso, spine).unwrap_or(spine);
-    let chest = closest_on(&torso, chest).unwrap_or(chest);
+    let spine = closest_on(&torso, spine).map(|c| c + back).unwrap_or(spine);
+    let chest = closest_on(&torso, chest).map(|c| c + back).unwrap_or(chest);
     put(Bone::Hips, hips, spine, 0.7);
     put(Bone::Spine, spine, chest, 0.6);
     put(Bone::Chest, chest, neck, 0.6);

@@ -93,6 +93,55 @@ pub struct RigOutput {
     pub weights: skin::Weights,
 }
 
+/// Up, front and standing height of the body, refined on a first rig: up from the
+/// ankles to the neck (unless given), front made perpendicular to it (unless given).
+pub fn body_frame(
+    points: &[Vec3],
+    sk: &SkeletonResult,
+    up: Option<Vec3>,
+    front: Option<Vec3>,
+) -> (Vec3, Vec3, f32) {
+    let flat = |f: Vec3, u: Vec3| (f - u * f.dot(u)).normalize_or(u.any_orthonormal_vector());
+    let mut u = up.unwrap_or(sk.up).normalize_or(sk.up);
+    let mut f = flat(front.unwrap_or(sk.front), u);
+    let head_top = |u: Vec3| {
+        let sk = &sk.skeleton;
+        let tip = sk
+            .head
+            .nodes
+            .last()
+            .map(|&i| sk.nodes[i].position)
+            .unwrap_or(Vec3::ZERO);
+        let r = sk
+            .head
+            .nodes
+            .iter()
+            .map(|&i| sk.nodes[i].radius)
+            .fold(0.0f32, f32::max)
+            * 2.0;
+        let floor = points
+            .iter()
+            .map(|p| p.dot(u))
+            .fold(f32::INFINITY, f32::min);
+        let top = points
+            .iter()
+            .filter(|p| (**p - tip).length() < r)
+            .map(|p| p.dot(u))
+            .fold(tip.dot(u), f32::max);
+        top - floor
+    };
+    let mut h = humanoid::stature(&sk.skeleton, head_top(u));
+    if up.is_none() {
+        let first = humanoid::build_rig(&sk.skeleton, u, f, h);
+        if let Some(better) = humanoid::rig_up(&first) {
+            u = better;
+            f = flat(front.unwrap_or(f), u);
+            h = humanoid::stature(&sk.skeleton, head_top(u));
+        }
+    }
+    (u, f, h)
+}
+
 /// Loads, extracts the skeleton, builds the rig and the weights, all in the input frame.
 pub fn rig_file(path: &Path, opts: &RigOptions) -> Result<RigOutput> {
     let geometry = io::load(path)?;
@@ -102,7 +151,8 @@ pub fn rig_file(path: &Path, opts: &RigOptions) -> Result<RigOutput> {
         Some(f) => (f - up * f.dot(up)).normalize_or(sk.front),
         None => (sk.front - up * sk.front.dot(up)).normalize_or(up.any_orthonormal_vector()),
     };
-    let rig = humanoid::build_rig(&sk.skeleton, up, front, sk.height);
+    let (up, front, height) = body_frame(&pts, &sk, opts.up.map(|_| up), opts.front.map(|_| front));
+    let rig = humanoid::build_rig(&sk.skeleton, up, front, height);
     let weights = skin::nearest_bone_weights(&geometry.positions, &rig);
     Ok(RigOutput {
         geometry,

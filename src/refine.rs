@@ -107,9 +107,23 @@ pub fn section_centre(
     band: f32,
     max_radius: f32,
 ) -> Option<Vec3> {
+    let pts = section_cells(grid, solid, q, dir, band, max_radius);
+    (!pts.is_empty()).then(|| l1_median(&pts))
+}
+
+/// The cell centres of the body's cross-section through `q` perpendicular to `dir`:
+/// the band of solid cells within `max_radius`, grown from the cell nearest q.
+pub fn section_cells(
+    grid: &Grid,
+    solid: &[bool],
+    q: Vec3,
+    dir: Vec3,
+    band: f32,
+    max_radius: f32,
+) -> Vec<Vec3> {
     let dir = dir.normalize_or_zero();
     if dir == Vec3::ZERO {
-        return None;
+        return Vec::new();
     }
     let r_cells = (max_radius / grid.size).ceil() as i32 + 1;
     let c0 = ((q - grid.origin) / grid.size).floor().as_ivec3();
@@ -137,7 +151,9 @@ pub fn section_centre(
             }
         }
     }
-    let (_, s) = seed?;
+    let Some((_, s)) = seed else {
+        return Vec::new();
+    };
     // grid growth from the seed within the band
     let mut seen = vec![false; in_band.len()];
     let mut stack = vec![s];
@@ -157,7 +173,7 @@ pub fn section_centre(
             }
         }
     }
-    Some(l1_median(&pts))
+    pts
 }
 
 /// `p` itself when its cell lies at least 2.5 cells deep inside the body, else the
@@ -425,7 +441,38 @@ pub fn build_skeleton(
     let arm1 = next();
     let leg0 = next();
     let leg1 = next();
+    // The tips: the leaf region's cell farthest from the chain's last point, moved
+    // half a cell further out (to the surface).
+    let tip = |b: &RegionChain, chain: &Chain| -> Vec3 {
+        let end = chain
+            .nodes
+            .last()
+            .map(|&i| nodes[i].position)
+            .unwrap_or(Vec3::ZERO);
+        let Some(&leaf) = b.regions.last() else {
+            return end;
+        };
+        let far = regions[leaf]
+            .cells
+            .iter()
+            .map(|&c| grid.centre(grid.cell(c as usize)))
+            .max_by(|a, b| {
+                (*a - end)
+                    .length_squared()
+                    .total_cmp(&(*b - end).length_squared())
+            })
+            .unwrap_or(end);
+        far + (far - end).normalize_or_zero() * grid.size * 0.5
+    };
+    let tips = [
+        tip(branches[0], &head),
+        tip(branches[1], &arm0),
+        tip(branches[2], &arm1),
+        tip(branches[3], &leg0),
+        tip(branches[4], &leg1),
+    ];
     let mut sk = CurveSkeleton {
+        tips,
         nodes,
         edges: Vec::new(),
         torso: Chain {

@@ -1,7 +1,7 @@
 //! The whole curve-skeleton stage: points in, a named curve skeleton in the input's
 //! frame out. Each step is a module of its own; this file only wires them.
 
-use crate::graph::{self, CurveSkeleton, Part};
+use crate::graph::{self, CurveSkeleton};
 use crate::normalize::{self, BodyFrame, Pca};
 use crate::refine::{self, RefineParams};
 use crate::regions::{self, Region};
@@ -284,12 +284,15 @@ pub fn skeletonize(
     let hmin = heights.iter().copied().fold(f32::INFINITY, f32::min);
     let hmax = heights.iter().copied().fold(f32::NEG_INFINITY, f32::max);
     let height = hmax - hmin;
-    let (front_l, front_confidence) = facing(&local_sk, up_l, height);
+    let (front_l, front_confidence) = facing(&local_sk, up_l, height, grid, solid);
 
     let (unit, to_metres) = normalize::guess_unit(height);
     let mut skeleton = local_sk.clone();
     for n in &mut skeleton.nodes {
         n.position = frame.to_input(n.position);
+    }
+    for t in &mut skeleton.tips {
+        *t = frame.to_input(*t);
     }
     Ok(SkeletonResult {
         up: frame.dir_to_input(up_l).normalize(),
@@ -304,19 +307,52 @@ pub fn skeletonize(
     })
 }
 
-/// Which way the body faces, perpendicular to `up`, from the feet: a foot reaches
-/// forward from the ankle. The lateral axis (hip to hip, shoulder to shoulder) fixes
-/// the line; the feet pick the sign.
-fn facing(sk: &CurveSkeleton, up: Vec3, height: f32) -> (Vec3, f32) {
+/// Which way the body faces, perpendicular to `up`. The line: a torso is wider from
+/// side to side than from front to back, so the front–back line is the minor axis of
+/// the torso's cross-sections. The sign: the feet reach forward from the ankles.
+/// Confidence grows with both the torso's flatness and the feet's agreement.
+fn facing(sk: &CurveSkeleton, up: Vec3, height: f32, grid: &Grid, solid: &[bool]) -> (Vec3, f32) {
     let flat = |v: Vec3| v - up * v.dot(up);
     let pos = |i: usize| sk.nodes[i].position;
-    // Lateral axis from the legs' and arms' starting points.
-    let lat_leg = flat(
-        pos(sk.legs[0].nodes[1.min(sk.legs[0].nodes.len() - 1)])
-            - pos(sk.legs[1].nodes[1.min(sk.legs[1].nodes.len() - 1)]),
-    );
-    let lateral = lat_leg.normalize_or(up.any_orthonormal_vector());
+    // Torso cross-sections at 25 %–75 % of the torso line.
+    let torso: Vec<Vec3> = sk.torso.nodes.iter().map(|&i| pos(i)).collect();
+    let radius = sk
+        .torso
+        .nodes
+        .iter()
+        .map(|&i| sk.nodes[i].radius)
+        .fold(0.0f32, f32::max)
+        .max(grid.size * 4.0);
+    let mut cov = [[0.0f64; 3]; 3];
+    let n = torso.len();
+    for k in 0..n {
+        let t = k as f32 / (n.max(2) - 1) as f32;
+        if !(0.25..=0.75).contains(&t) {
+            continue;
+        }
+        let cells = refine::section_cells(grid, solid, torso[k], up, grid.size * 2.0, radius * 1.5);
+        if cells.is_empty() {
+            continue;
+        }
+        let mean = cells.iter().copied().sum::<Vec3>() / cells.len() as f32;
+        for c in &cells {
+            let d = flat(*c - mean);
+            let d = [d.x as f64, d.y as f64, d.z as f64];
+            for (i, row) in cov.iter_mut().enumerate() {
+                for (j, v) in row.iter_mut().enumerate() {
+                    *v += d[i] * d[j];
+                }
+            }
+        }
+    }
+    let (vals, vecs) = normalize::symmetric_eigen(cov);
+    let lateral = flat(vecs[0].as_vec3()).normalize_or(up.any_orthonormal_vector());
     let front_line = up.cross(lateral).normalize_or(up.any_orthonormal_vector());
+    let flatness = if vals[0] > 0.0 {
+        (1.0 - (vals[1] / vals[0]) as f32).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
     let mut vote = 0.0f32;
     for leg in &sk.legs {
         let pts: Vec<Vec3> = leg.nodes.iter().map(|&i| pos(i)).collect();
@@ -327,8 +363,7 @@ fn facing(sk: &CurveSkeleton, up: Vec3, height: f32) -> (Vec3, f32) {
             vote += flat(tip - *ankle).dot(front_line) / (0.07 * height);
         }
     }
-    let conf = (vote.abs() / 2.0).min(1.0);
+    let conf = ((vote.abs() / 2.0).min(1.0) * (2.0 * flatness).min(1.0)).clamp(0.0, 1.0);
     let front = if vote >= 0.0 { front_line } else { -front_line };
-    let _ = Part::Leg;
     (front, conf)
 }
