@@ -325,12 +325,12 @@ fn facing(sk: &CurveSkeleton, up: Vec3, height: f32, grid: &Grid, solid: &[bool]
         .max(grid.size * 4.0);
     let mut cov = [[0.0f64; 3]; 3];
     let n = torso.len();
-    for k in 0..n {
+    for (k, q) in torso.iter().enumerate() {
         let t = k as f32 / (n.max(2) - 1) as f32;
         if !(0.25..=0.75).contains(&t) {
             continue;
         }
-        let cells = refine::section_cells(grid, solid, torso[k], up, grid.size * 2.0, radius * 1.5);
+        let cells = refine::section_cells(grid, solid, *q, up, grid.size * 2.0, radius * 1.5);
         if cells.is_empty() {
             continue;
         }
