@@ -159,11 +159,30 @@ pub fn identify(regions: &[Region], root: usize, leaves: &[usize]) -> Result<Top
             leaves.len()
         )));
     }
-    // The head is the extremity closest to the torso's deepest point along the body.
-    let head = *leaves
-        .iter()
-        .min_by(|a, b| regions[**a].min_height.total_cmp(&regions[**b].min_height))
-        .expect("five leaves");
+    // The head is the extremity closest to the torso's deepest point along the body
+    // — the first, by that distance, whose naming passes the limb checks (a head is
+    // wider than the arms, legs are wider than arms).
+    let mut order: Vec<usize> = leaves.to_vec();
+    order.sort_by(|a, b| regions[*a].min_height.total_cmp(&regions[*b].min_height));
+    let mut first_error = None;
+    for &head in &order {
+        match name_with_head(regions, root, leaves, head) {
+            Ok(t) => return Ok(t),
+            Err(e) => {
+                first_error.get_or_insert(e);
+            }
+        }
+    }
+    Err(first_error.unwrap_or_else(|| NotHuman("no extremity can be the head".into())))
+}
+
+/// Names the extremities given which is the head; checks the result.
+fn name_with_head(
+    regions: &[Region],
+    root: usize,
+    leaves: &[usize],
+    head: usize,
+) -> Result<Topology, NotHuman> {
     let mut others: Vec<(f32, usize)> = leaves
         .iter()
         .filter(|&&l| l != head)
@@ -223,6 +242,14 @@ pub fn check_limbs(regions: &[Region], topo: &Topology) -> Result<(), NotHuman> 
         r.get(r.len() / 2).copied().unwrap_or(0.0)
     };
     let torso = median_radius(&topo.torso).max(median_radius(&topo.head));
+    let arm = median_radius(&topo.arms[0]).max(median_radius(&topo.arms[1]));
+    let leg = 0.5 * (median_radius(&topo.legs[0]) + median_radius(&topo.legs[1]));
+    let head = median_radius(&topo.head);
+    if head < arm || leg < arm {
+        return Err(NotHuman(format!(
+            "no human limb structure: the extremities' widths (head {head:.3}, arms {arm:.3}, legs {leg:.3}) do not fit a human's"
+        )));
+    }
     for (what, c) in [
         ("arm", &topo.arms[0]),
         ("arm", &topo.arms[1]),
@@ -351,73 +378,4 @@ impl CurveSkeleton {
             .collect();
         roots.len() == 1
     }
-}
-
-/// Contacts (beyond the paper: an arm resting on the head or the torso, hands on
-/// the hips). Each cell's *origin* is the region its geodesic enters from (the region
-/// of the first predecessor outside its own region). Two touching cells whose origins
-/// lie far apart along the region tree close a loop through the body: they are the
-/// contact, and removing them separates the parts.
-pub fn contact_cells(
-    grid: &crate::voxel::Grid,
-    regions: &[Region],
-    region_of: &[u32],
-    pred: &[u32],
-    min_loop: f32,
-) -> Vec<usize> {
-    use std::collections::HashMap;
-    let nb = crate::voxel::neighbours26();
-    let origin: Vec<u32> = (0..region_of.len())
-        .map(|i| {
-            let r = region_of[i];
-            if r == u32::MAX {
-                return r;
-            }
-            let mut c = i;
-            for _ in 0..region_of.len() {
-                let p = pred[c];
-                if p == u32::MAX {
-                    return r;
-                }
-                if region_of[p as usize] != r {
-                    return region_of[p as usize];
-                }
-                c = p as usize;
-            }
-            r
-        })
-        .collect();
-    let mut cache: HashMap<(u32, u32), bool> = HashMap::new();
-    let mut far_apart = |a: u32, b: u32| -> bool {
-        if a == b {
-            return false;
-        }
-        let key = (a.min(b), a.max(b));
-        *cache.entry(key).or_insert_with(|| {
-            let (a, b) = (a as usize, b as usize);
-            let l = lca(regions, a, b);
-            let loop_len =
-                regions[a].min_height + regions[b].min_height - 2.0 * regions[l].min_height;
-            loop_len > min_loop
-        })
-    };
-    let mut out = Vec::new();
-    for (i, &oa) in origin.iter().enumerate() {
-        if oa == u32::MAX {
-            continue;
-        }
-        let c = grid.cell(i);
-        let touches = nb.iter().any(|(d, _)| {
-            let m = c + *d;
-            if !grid.contains(m) {
-                return false;
-            }
-            let ob = origin[grid.index(m)];
-            ob != u32::MAX && far_apart(oa, ob)
-        });
-        if touches {
-            out.push(i);
-        }
-    }
-    out
 }

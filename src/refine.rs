@@ -26,6 +26,8 @@ pub struct RefineParams {
     pub band: f32,
     /// Laplacian smoothing passes over each chain.
     pub smoothing: usize,
+    /// How far beyond a chain's end its surface tip may lie.
+    pub tip_reach: f32,
 }
 
 /// Is `p` inside the solid body? The 3-D form of the winding-number test of §4.3:
@@ -174,6 +176,45 @@ pub fn section_cells(
         }
     }
     pts
+}
+
+/// The farthest cell of the body (depth > 0) from `end` along `dir`, grown from the
+/// end's cell through body cells ahead of it (never more than a cell behind) and
+/// within `reach`.
+pub fn farthest_ahead(grid: &Grid, depth: &[f32], end: Vec3, dir: Vec3, reach: f32) -> Vec3 {
+    let Some(c0) = grid.cell_of(end) else {
+        return end;
+    };
+    if dir == Vec3::ZERO {
+        return end;
+    }
+    let mut seen = std::collections::HashSet::new();
+    let mut stack = vec![c0];
+    seen.insert(grid.index(c0));
+    let mut best = (0.0f32, end);
+    while let Some(c) = stack.pop() {
+        let p = grid.centre(c);
+        let ahead = (p - end).dot(dir);
+        if ahead > best.0 {
+            best = (ahead, p);
+        }
+        for (o, _) in crate::voxel::neighbours26() {
+            let m = c + o;
+            if !grid.contains(m) {
+                continue;
+            }
+            let i = grid.index(m);
+            let q = grid.centre(m);
+            if depth[i] > 0.0
+                && (q - end).dot(dir) >= -grid.size
+                && (q - end).length() <= reach
+                && seen.insert(i)
+            {
+                stack.push(m);
+            }
+        }
+    }
+    best.1
 }
 
 /// `p` itself when its cell lies at least 2.5 cells deep inside the body, else the
@@ -441,27 +482,16 @@ pub fn build_skeleton(
     let arm1 = next();
     let leg0 = next();
     let leg1 = next();
-    // The tips: the leaf region's cell farthest from the chain's last point, moved
-    // half a cell further out (to the surface).
-    let tip = |b: &RegionChain, chain: &Chain| -> Vec3 {
-        let end = chain
-            .nodes
-            .last()
-            .map(|&i| nodes[i].position)
-            .unwrap_or(Vec3::ZERO);
-        let Some(&leaf) = b.regions.last() else {
-            return end;
+    // The tips: from the chain's end, the farthest cell of the whole body (peeled
+    // cells included) reachable ahead of it, moved half a cell out to the surface.
+    let tip = |_: &RegionChain, chain: &Chain| -> Vec3 {
+        let pts: Vec<Vec3> = chain.nodes.iter().map(|&i| nodes[i].position).collect();
+        let Some(&end) = pts.last() else {
+            return Vec3::ZERO;
         };
-        let far = regions[leaf]
-            .cells
-            .iter()
-            .map(|&c| grid.centre(grid.cell(c as usize)))
-            .max_by(|a, b| {
-                (*a - end)
-                    .length_squared()
-                    .total_cmp(&(*b - end).length_squared())
-            })
-            .unwrap_or(end);
+        let before = pts.get(pts.len().saturating_sub(4)).copied().unwrap_or(end);
+        let dir = (end - before).normalize_or_zero();
+        let far = farthest_ahead(grid, depth, end, dir, params.tip_reach);
         far + (far - end).normalize_or_zero() * grid.size * 0.5
     };
     let tips = [

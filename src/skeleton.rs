@@ -93,13 +93,48 @@ fn oriented_pca(points: &[Vec3]) -> Pca {
 }
 
 /// Extracts the curve skeleton of a human from surface points (any frame, any unit).
+///
+/// Limbs that nearly touch (a raised arm beside the head) fuse at a coarse grid; when
+/// no human structure comes out, the grid is refined (as far as the points' density
+/// allows) and the extraction tried again. The first error is reported if all fail.
 pub fn extract(points: &[Vec3], params: &SkeletonParams) -> Result<SkeletonResult, SkeletonError> {
-    let stages = decompose(points, params)?;
-    skeletonize(points, stages, params)
+    let mut first_error = None;
+    // Finer grids first; then, as a last resort, peeling the body's outer cells — a
+    // contact is shallow, a real joint deep — which costs the thin ends of limbs.
+    for (factor, peel) in [
+        (1.0f32, 0.0f32),
+        (1.5, 0.0),
+        (2.0, 0.0),
+        (1.0, 1.5),
+        (1.0, 2.5),
+    ] {
+        let p = SkeletonParams {
+            grid_cells: (params.grid_cells as f32 * factor) as usize,
+            ..*params
+        };
+        let attempt =
+            decompose_peeled(points, &p, peel).and_then(|stages| skeletonize(points, stages, &p));
+        match attempt {
+            Ok(r) => return Ok(r),
+            Err(e) => {
+                first_error.get_or_insert(e);
+            }
+        }
+    }
+    Err(first_error.unwrap_or_else(|| SkeletonError("no skeleton found".into())))
 }
 
 /// Normalisation, grid, layers and regions: everything up to the extremities.
 pub fn decompose(points: &[Vec3], params: &SkeletonParams) -> Result<Stages, SkeletonError> {
+    decompose_peeled(points, params, 0.0)
+}
+
+/// [`decompose`] with the body's outer `peel` cells removed before slicing.
+fn decompose_peeled(
+    points: &[Vec3],
+    params: &SkeletonParams,
+    peel: f32,
+) -> Result<Stages, SkeletonError> {
     if points.len() < 100 {
         return Err(SkeletonError(format!(
             "only {} points; a human scan needs at least 100",
@@ -174,60 +209,20 @@ pub fn decompose(points: &[Vec3], params: &SkeletonParams) -> Result<Stages, Ske
     let depth = voxel::depth(&grid, &solid);
     tick("depth");
     let thickness = slice::layer_thickness(extent, params.layers).max(grid.size * 1.8);
-    // Limbs that touch (an arm against the head or the torso, thighs together) fuse
-    // in the solid. Where fewer than five extremities come out, peel the body's
-    // outer cells — a contact is shallow, a real joint is deep — and slice again.
-    let mut attempt = None;
-    for peel in [0.0f32, 1.5, 2.5] {
-        let core: Vec<bool> = depth.iter().map(|&d| d > peel).collect();
-        let core = if peel > 0.0 {
-            voxel::keep_large_components(&grid, &core, 1.0)
-        } else {
-            core
-        };
-        let Some(root) = slice::deepest_cell(&depth) else {
-            break;
-        };
-        if !core[root] {
-            break;
-        }
-        let mut core = core;
-        let (mut layers, mut regions, mut region_of);
-        let mut cuts = 0;
-        loop {
-            layers = slice::slice(&grid, &core, root, Slicing::Geodesic, thickness);
-            (regions, region_of) = regions::grow_regions(&grid, &layers);
-            // Cut contacts between parts far apart along the body, then slice again.
-            let contact =
-                graph::contact_cells(&grid, &regions, &region_of, &layers.pred, 0.25 * extent);
-            if std::env::var_os("SLICERIG_TIMING").is_some() {
-                eprintln!("peel {peel} cut {cuts}: {} contact cells", contact.len());
-            }
-            if contact.is_empty() || cuts == 3 {
-                break;
-            }
-            for i in contact {
-                if i != root {
-                    core[i] = false;
-                }
-            }
-            core = voxel::keep_large_components(&grid, &core, 1.0);
-            cuts += 1;
-            if !core[root] {
-                break;
-            }
-        }
-        let root_region = region_of[root] as usize;
-        let leaves = graph::extremities(&regions, root_region, 0.08 * extent, 5);
-        tick("layers and regions");
-        let done = leaves.len() >= 5;
-        attempt = Some((core, layers, regions, region_of, root_region, leaves));
-        if done {
-            break;
-        }
-    }
-    let (solid, layers, regions, region_of, root_region, leaves) =
-        attempt.ok_or_else(|| SkeletonError("no solid body found".into()))?;
+    let core: Vec<bool> = depth.iter().map(|&d| d > peel).collect();
+    let solid = if peel > 0.0 {
+        voxel::keep_large_components(&grid, &core, 1.0)
+    } else {
+        core
+    };
+    let root = slice::deepest_cell(&depth)
+        .filter(|&r| solid[r])
+        .ok_or_else(|| SkeletonError("no solid body found".into()))?;
+    let layers = slice::slice(&grid, &solid, root, Slicing::Geodesic, thickness);
+    let (regions, region_of) = regions::grow_regions(&grid, &layers);
+    let root_region = region_of[root] as usize;
+    let leaves = graph::extremities(&regions, root_region, 0.08 * extent, 5);
+    tick("layers and regions");
     Ok(Stages {
         frame,
         pca,
@@ -269,6 +264,7 @@ pub fn skeletonize(
         interpolation_points: params.interpolation_points,
         band: thickness,
         smoothing: 2,
+        tip_reach: 0.15 * extent,
     };
     let local_sk = refine::build_skeleton(regions, &topo, grid, solid, &stages.depth, &rp);
 
