@@ -368,6 +368,34 @@ pub fn build_skeleton(
         })
         .collect();
     smooth(&mut torso_p, params.smoothing);
+    // A limb's chain runs from its tip towards the torso; where it then moves away
+    // from the torso line again it has crossed into the other side of the body (a
+    // junction region spanning both shoulders): it is cut there.
+    let torso_poly = torso_p.clone();
+    let dist_to_torso = |p: Vec3| {
+        torso_poly
+            .windows(2)
+            .map(|w| crate::skin::segment_distance(p, w[0], w[1]))
+            .fold(f32::INFINITY, f32::min)
+    };
+    for (p, r) in branch_pts.iter_mut().skip(1) {
+        let mut best = f32::INFINITY;
+        let mut cut = 0;
+        for i in (0..p.len()).rev() {
+            let d = dist_to_torso(p[i]);
+            if d < best {
+                best = d;
+            } else if d > best + 0.5 * torso_radius {
+                cut = i + 1;
+                break;
+            }
+        }
+        let keep = p.len() - cut;
+        if cut > 0 && keep >= 3 {
+            p.drain(..cut);
+            r.drain(..cut);
+        }
+    }
     let mut nodes: Vec<SkeletonNode> = torso_p
         .iter()
         .map(|p| SkeletonNode {

@@ -49,6 +49,8 @@ pub struct Stages {
     pub root_region: usize,
     /// Leaf regions after pruning: the extremities.
     pub leaves: Vec<usize>,
+    /// Seconds spent in each stage, in order.
+    pub timings: Vec<(&'static str, f64)>,
 }
 
 /// Everything the stages produced, for the rig, the debug pictures and the tests.
@@ -141,11 +143,11 @@ fn decompose_peeled(
             points.len()
         )));
     }
-    let t0 = std::time::Instant::now();
-    let tick = |what: &str| {
-        if std::env::var_os("SLICERIG_TIMING").is_some() {
-            eprintln!("{what}: {:.1} ms", t0.elapsed().as_secs_f64() * 1e3)
-        }
+    let mut clock = std::time::Instant::now();
+    let mut timings: Vec<(&'static str, f64)> = Vec::new();
+    let mut tick = |what: &'static str| {
+        timings.push((what, clock.elapsed().as_secs_f64()));
+        clock = std::time::Instant::now();
     };
     let pca = oriented_pca(points);
     let [l1, l2, l3] = pca.eigenvalues;
@@ -159,11 +161,11 @@ fn decompose_peeled(
             "the points lie on a plane, not on a body".into(),
         ));
     }
-    tick("pca");
     let frame = BodyFrame::from_pca(&pca);
     let local = frame.points_to_local(points);
     let (lo, hi) = normalize::oriented_bounds(&local);
     let extent = (hi - lo).max_element();
+    tick("normalize (PCA, frame)");
 
     // Grid: μ from the extent, coarsened where the cloud is too sparse to close the surface.
     let mut size = extent / params.grid_cells.max(16) as f32;
@@ -177,7 +179,7 @@ fn decompose_peeled(
         grid = Grid::covering(lo, hi, size);
         occ = voxel::occupancy(&grid, &local);
     }
-    tick("grid");
+    tick("grid occupancy");
     // Outliers and specks: drop surface components far smaller than the body.
     let surface = voxel::keep_large_components(&grid, &occ, 0.05);
     let dirs: u8 = std::env::var("DIRS")
@@ -186,7 +188,7 @@ fn decompose_peeled(
         .unwrap_or(5);
     let solid = voxel::solid_fill(&grid, &surface, dirs);
     let solid = voxel::keep_large_components(&grid, &solid, 1.0);
-    tick("solid");
+    tick("solid fill");
     // A body whose surface did not close (too sparse, or torn open) fills only a part
     // of what the points span.
     let span = |set: &[bool]| {
@@ -235,6 +237,7 @@ fn decompose_peeled(
         region_of,
         root_region,
         leaves,
+        timings,
     })
 }
 
@@ -256,7 +259,14 @@ pub fn skeletonize(
         ..
     } = &stages;
     let (frame, extent, thickness) = (*frame, *extent, layers.thickness);
+    let mut clock = std::time::Instant::now();
+    let mut timings: Vec<(&'static str, f64)> = Vec::new();
+    let mut tick = |what: &'static str| {
+        timings.push((what, clock.elapsed().as_secs_f64()));
+        clock = std::time::Instant::now();
+    };
     let topo = graph::identify(regions, *root_region, leaves).map_err(|e| SkeletonError(e.0))?;
+    tick("labels (identify)");
     let rp = RefineParams {
         search_distance: thickness,
         search_step: params.search_step * extent,
@@ -267,6 +277,7 @@ pub fn skeletonize(
         tip_reach: 0.15 * extent,
     };
     let local_sk = refine::build_skeleton(regions, &topo, grid, solid, &stages.depth, &rp);
+    tick("connect and refine");
 
     // Up: from the feet to the head. Front: the feet point forward.
     let pos = |c: &graph::Chain, k: usize| local_sk.nodes[c.nodes[k]].position;
@@ -281,6 +292,7 @@ pub fn skeletonize(
     let hmax = heights.iter().copied().fold(f32::NEG_INFINITY, f32::max);
     let height = hmax - hmin;
     let (front_l, front_confidence) = facing(&local_sk, up_l, height, grid, solid);
+    tick("up and front");
 
     let (unit, to_metres) = normalize::guess_unit(height);
     let mut skeleton = local_sk.clone();
@@ -290,6 +302,8 @@ pub fn skeletonize(
     for t in &mut skeleton.tips {
         *t = frame.to_input(*t);
     }
+    let mut stages = stages;
+    stages.timings.extend(timings);
     Ok(SkeletonResult {
         up: frame.dir_to_input(up_l).normalize(),
         front: frame.dir_to_input(front_l).normalize(),

@@ -1,0 +1,104 @@
+//! `cargo bench`: wall time of every stage on this machine, and peak memory.
+//! Figures go in the README; nothing here asserts a time.
+
+use glam::Vec3;
+use slicerig::pipeline::{self, OutFrame, RigOptions};
+use slicerig::skeleton::{extract, SkeletonParams};
+use std::path::Path;
+use std::time::Instant;
+
+fn best_of<T>(n: usize, mut f: impl FnMut() -> T) -> (f64, T) {
+    let mut best = f64::INFINITY;
+    let mut out = None;
+    for _ in 0..n {
+        let t = Instant::now();
+        let v = f();
+        best = best.min(t.elapsed().as_secs_f64());
+        out = Some(v);
+    }
+    (best, out.expect("n > 0"))
+}
+
+fn peak_rss_mb() -> f64 {
+    std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("VmHWM:"))
+                .map(|l| l.to_string())
+        })
+        .and_then(|l| {
+            l.split_whitespace()
+                .nth(1)
+                .and_then(|k| k.parse::<f64>().ok())
+        })
+        .map(|kb| kb / 1024.0)
+        .unwrap_or(f64::NAN)
+}
+
+fn main() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mesh = slicerig::io::load(&root.join("samples/mesh.obj")).expect("sample mesh");
+    let params = SkeletonParams::default();
+
+    println!("| what | wall |\n|---|---|");
+    let (t, cloud) = best_of(3, || slicerig::io::sample_surface(&mesh, 1_000_000, 1));
+    println!(
+        "| sample 1,000,000 points on the 13k-vertex mesh | {:.1} ms |",
+        t * 1e3
+    );
+    let (t, r) = best_of(5, || extract(&cloud, &params).expect("skeleton"));
+    println!(
+        "| **1M-point cloud to skeleton, total** | **{:.1} ms** |",
+        t * 1e3
+    );
+    for (stage, s) in &r.stages.timings {
+        println!("| &nbsp;&nbsp;{stage} | {:.1} ms |", s * 1e3);
+    }
+    let scan_path = root.join("samples/scan.ply");
+    let (t, scan) = best_of(5, || slicerig::io::load(&scan_path).expect("scan"));
+    println!(
+        "| load samples/scan.ply (115k points) | {:.1} ms |",
+        t * 1e3
+    );
+    let (t, (pts, sk)) = best_of(5, || {
+        pipeline::skeleton_of(&scan_path, &scan, &params).expect("skeleton")
+    });
+    println!("| scan to skeleton | {:.1} ms |", t * 1e3);
+    let (t, rig) = best_of(20, || {
+        let (up, front, h) = pipeline::body_frame(&pts, &sk, None, None);
+        slicerig::humanoid::build_rig(&sk.skeleton, up, front, h)
+    });
+    println!(
+        "| skeleton to rig (joints, frame, stature) | {:.2} ms |",
+        t * 1e3
+    );
+    let (t, _) = best_of(5, || {
+        slicerig::skin::nearest_bone_weights(&mesh.positions, &rig)
+    });
+    println!(
+        "| weights, 13k-vertex mesh (nearest bone) | {:.1} ms |",
+        t * 1e3
+    );
+    let opts = RigOptions {
+        params,
+        naming: slicerig::humanoid::Naming::Vrm,
+        frame: OutFrame::Gltf,
+        up: None,
+        front: None,
+    };
+    let (t, _) = best_of(5, || {
+        pipeline::rig_file(&root.join("samples/mesh.obj"), &opts).expect("rig")
+    });
+    println!(
+        "| whole rig of samples/mesh.obj (load → weights) | {:.1} ms |",
+        t * 1e3
+    );
+    let (t, _) = best_of(5, || pipeline::rig_file(&scan_path, &opts).expect("rig"));
+    println!(
+        "| whole rig of samples/scan.ply (load → weights) | {:.1} ms |",
+        t * 1e3
+    );
+    let _ = Vec3::ZERO;
+    println!("\npeak memory (VmHWM): {:.0} MB", peak_rss_mb());
+}
