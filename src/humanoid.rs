@@ -433,7 +433,7 @@ pub fn build_rig(sk: &CurveSkeleton, up: Vec3, front: Vec3, height: f32) -> Rig 
             (s_mid_nominal + window).min(pl.length()),
         );
         let span = 2.0 * window;
-        let (s_mid, conf) = if depth > 0.06 * span {
+        let (s_mid, conf) = if depth > 0.12 * span {
             (s_bend, 0.9)
         } else {
             (s_mid_nominal, 0.5)
