@@ -318,6 +318,9 @@ mod proportion {
     /// How far the spine (and the hip joints, neck and skull base on it) lies behind
     /// the torso's geometric centre line.
     pub const SPINE_BACK: f32 = 0.011;
+    /// The shoulder joint beside and below the base of the neck.
+    pub const SHOULDER_OUT: f32 = 0.102;
+    pub const SHOULDER_DOWN: f32 = 0.056;
 }
 
 /// Leg chain length (pelvis junction to toe tip, along the skeleton) over standing
@@ -517,8 +520,14 @@ pub fn build_rig(sk: &CurveSkeleton, up: Vec3, front: Vec3, height: f32) -> Rig 
         };
         // The shoulder (clavicle) starts beside the neck, a little below it.
         let clav = chest.lerp(neck, 0.75);
-        put(sh, clav, l.root, 0.5);
-        put(ua, l.root, l.mid, 0.6);
+        // The shoulder joint: 30 % from the arm (its upper segment's axis), 70 % from
+        // the torso (beside and below the neck by proportion) — an arm held forward
+        // or up blurs the first much more than a broad or narrow torso the second.
+        let sign = if side == 0 { 1.0 } else { -1.0 };
+        let by_torso = neck + left_dir * sign * p::SHOULDER_OUT * h - up * p::SHOULDER_DOWN * h;
+        let shoulder = l.root.lerp(by_torso, 0.7);
+        put(sh, clav, shoulder, 0.5);
+        put(ua, shoulder, l.mid, 0.6);
         put(la_, l.mid, l.end, l.mid_conf);
         put(hd, l.end, l.tip, 0.6);
     }
