@@ -19,6 +19,29 @@ fn best_of<T>(n: usize, mut f: impl FnMut() -> T) -> (f64, T) {
     (best, out.expect("n > 0"))
 }
 
+/// Each triangle split into four (edge midpoints shared), so vertex counts grow ×4.
+fn subdivide(g: &slicerig::geometry::Geometry) -> slicerig::geometry::Geometry {
+    let mut positions = g.positions.clone();
+    let mut mid = std::collections::HashMap::new();
+    let mut triangles = Vec::with_capacity(g.triangles.len() * 4);
+    let mut midpoint = |a: u32, b: u32, positions: &mut Vec<Vec3>| -> u32 {
+        *mid.entry((a.min(b), a.max(b))).or_insert_with(|| {
+            positions.push((positions[a as usize] + positions[b as usize]) * 0.5);
+            (positions.len() - 1) as u32
+        })
+    };
+    for t in &g.triangles {
+        let ab = midpoint(t[0], t[1], &mut positions);
+        let bc = midpoint(t[1], t[2], &mut positions);
+        let ca = midpoint(t[2], t[0], &mut positions);
+        triangles.extend([[t[0], ab, ca], [ab, t[1], bc], [ca, bc, t[2]], [ab, bc, ca]]);
+    }
+    slicerig::geometry::Geometry {
+        positions,
+        triangles,
+    }
+}
+
 fn peak_rss_mb() -> f64 {
     std::fs::read_to_string("/proc/self/status")
         .ok()
@@ -73,11 +96,22 @@ fn main() {
         "| skeleton to rig (joints, frame, stature) | {:.2} ms |",
         t * 1e3
     );
-    let (t, _) = best_of(5, || {
-        slicerig::skin::nearest_bone_weights(&mesh.positions, &rig)
-    });
+    let (t, _) = best_of(5, || slicerig::skin::skin_weights(&mesh, &rig));
     println!(
-        "| weights, 13k-vertex mesh (nearest bone) | {:.1} ms |",
+        "| skin weights, 13k-vertex mesh (bone heat) | {:.1} ms |",
+        t * 1e3
+    );
+    let dense = slicerig::geometry::Geometry {
+        positions: cloud.clone(),
+        triangles: Vec::new(),
+    };
+    let (t, _) = best_of(3, || slicerig::skin::skin_weights(&dense, &rig));
+    println!("| skin weights, 1M-point cloud | {:.1} ms |", t * 1e3);
+    let big = subdivide(&subdivide(&mesh));
+    let (t, _) = best_of(3, || slicerig::skin::skin_weights(&big, &rig));
+    println!(
+        "| skin weights, {}-vertex mesh (the sample subdivided twice) | {:.1} ms |",
+        big.positions.len(),
         t * 1e3
     );
     let opts = RigOptions {
@@ -99,6 +133,5 @@ fn main() {
         "| whole rig of samples/scan.ply (load → weights) | {:.1} ms |",
         t * 1e3
     );
-    let _ = Vec3::ZERO;
     println!("\npeak memory (VmHWM): {:.0} MB", peak_rss_mb());
 }

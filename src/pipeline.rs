@@ -153,7 +153,7 @@ pub fn rig_file(path: &Path, opts: &RigOptions) -> Result<RigOutput> {
     };
     let (up, front, height) = body_frame(&pts, &sk, opts.up.map(|_| up), opts.front.map(|_| front));
     let rig = humanoid::build_rig(&sk.skeleton, up, front, height);
-    let weights = skin::nearest_bone_weights(&geometry.positions, &rig);
+    let weights = skin::skin_weights(&geometry, &rig);
     Ok(RigOutput {
         geometry,
         slicing_points: pts,
@@ -243,7 +243,7 @@ pub fn write_rig_glb(
             "front": front_out.to_array(),
             "front_confidence": out.skeleton.front_confidence,
             "joint_confidence": confidences,
-            "weights": "nearest bone segment (placeholder until diffusion weights)",
+            "weights": "bone heat (diffusion over the surface, nearest visible bones, body parts)",
         }
     });
     let name = source
