@@ -37,18 +37,34 @@ fn bending_the_left_elbow_moves_the_left_hand_and_nothing_else() {
     let e = rig.joints[elbow].position;
     let forearm = (rig.joints[elbow].tail - e).normalize();
     let axis = forearm.cross(rig.up).normalize_or(rig.front);
-    let pose = Mat4::from_translation(e) * Mat4::from_quat(Quat::from_axis_angle(axis, std::f32::consts::FRAC_PI_2)) * Mat4::from_translation(-e);
+    let pose = Mat4::from_translation(e)
+        * Mat4::from_quat(Quat::from_axis_angle(axis, std::f32::consts::FRAC_PI_2))
+        * Mat4::from_translation(-e);
     let h = out.skeleton.height;
-    let dominant = |w: &[(u16, f32); 4]| w.iter().max_by(|a, b| a.1.total_cmp(&b.1)).map(|x| x.0 as usize).unwrap_or(0);
+    let dominant = |w: &[(u16, f32); 4]| {
+        w.iter()
+            .max_by(|a, b| a.1.total_cmp(&b.1))
+            .map(|x| x.0 as usize)
+            .unwrap_or(0)
+    };
     let (mut hand, mut hand_ok, mut still, mut still_ok) = (0, 0, 0, 0);
     for (v, w) in out.geometry.positions.iter().zip(&out.weights) {
         let moved: Vec3 = w
             .iter()
-            .map(|&(j, wt)| wt * if below(rig, j as usize, elbow) { pose.transform_point3(*v) } else { *v })
+            .map(|&(j, wt)| {
+                wt * if below(rig, j as usize, elbow) {
+                    pose.transform_point3(*v)
+                } else {
+                    *v
+                }
+            })
             .sum();
         let d = (moved - *v).length();
         // Never farther than a rigid turn of the forearm would take it.
-        assert!(d <= (*v - e).length() * 2f32.sqrt() + 1e-4, "a vertex moved {d}");
+        assert!(
+            d <= (*v - e).length() * 2f32.sqrt() + 1e-4,
+            "a vertex moved {d}"
+        );
         let bone = rig.joints[dominant(w)].bone;
         if bone == Bone::LeftHand {
             hand += 1;
@@ -56,7 +72,10 @@ fn bending_the_left_elbow_moves_the_left_hand_and_nothing_else() {
                 hand_ok += 1;
             }
         }
-        if matches!(bone, Bone::RightHand | Bone::Hips | Bone::Spine | Bone::Head | Bone::RightLowerArm) {
+        if matches!(
+            bone,
+            Bone::RightHand | Bone::Hips | Bone::Spine | Bone::Head | Bone::RightLowerArm
+        ) {
             still += 1;
             if d < 0.005 * h {
                 still_ok += 1;
@@ -64,7 +83,10 @@ fn bending_the_left_elbow_moves_the_left_hand_and_nothing_else() {
         }
     }
     assert!(hand > 500, "only {hand} left-hand vertices");
-    assert!(hand_ok as f32 >= 0.98 * hand as f32, "{hand_ok} of {hand} left-hand vertices follow the forearm");
+    assert!(
+        hand_ok as f32 >= 0.98 * hand as f32,
+        "{hand_ok} of {hand} left-hand vertices follow the forearm"
+    );
     assert_eq!(still_ok, still, "right hand and torso vertices moved");
 }
 
@@ -76,7 +98,9 @@ fn every_vertex_and_point_is_weighted_with_at_most_four_bones_summing_to_one() {
         for w in &out.weights {
             let sum: f32 = w.iter().map(|x| x.1).sum();
             assert!((sum - 1.0).abs() < 1e-4, "{name}: weights sum to {sum}");
-            assert!(w.iter().all(|x| x.1 >= 0.0 && (x.0 as usize) < out.rig.joints.len()));
+            assert!(w
+                .iter()
+                .all(|x| x.1 >= 0.0 && (x.0 as usize) < out.rig.joints.len()));
         }
     }
 }
@@ -115,7 +139,13 @@ fn dense_clouds_are_weighted_by_body_segment() {
         let labels: Vec<String> = std::fs::read_to_string(dir.join(format!("{case}.segments.txt")))
             .expect("segments")
             .split_whitespace()
-            .map(|s| if s.ends_with("Shoulder") { "spine".to_string() } else { s.to_string() })
+            .map(|s| {
+                if s.ends_with("Shoulder") {
+                    "spine".to_string()
+                } else {
+                    s.to_string()
+                }
+            })
             .collect();
         let mut tree: kiddo::KdTree<f32, 3> = kiddo::KdTree::new();
         for (i, p) in mesh.positions.iter().enumerate() {
@@ -124,14 +154,23 @@ fn dense_clouds_are_weighted_by_body_segment() {
         let out = rig_file(&dir.join(format!("{case}.ply")), &options()).expect("rig");
         let mut right = 0usize;
         for (p, w) in out.geometry.positions.iter().zip(&out.weights) {
-            let nearest = tree.nearest_one::<kiddo::SquaredEuclidean>(&p.to_array()).item as usize;
-            let j = w.iter().max_by(|a, b| a.1.total_cmp(&b.1)).map(|x| x.0 as usize).unwrap_or(0);
+            let nearest = tree
+                .nearest_one::<kiddo::SquaredEuclidean>(&p.to_array())
+                .item as usize;
+            let j = w
+                .iter()
+                .max_by(|a, b| a.1.total_cmp(&b.1))
+                .map(|x| x.0 as usize)
+                .unwrap_or(0);
             if segment(out.rig.joints[j].bone) == labels[nearest] {
                 right += 1;
             }
         }
         let share = right as f32 / out.weights.len() as f32;
-        eprintln!("{case}: {:.1} % of cloud points on the right segment", share * 100.0);
+        eprintln!(
+            "{case}: {:.1} % of cloud points on the right segment",
+            share * 100.0
+        );
         shares.push(share);
     }
     shares.sort_by(f32::total_cmp);
