@@ -178,9 +178,10 @@ pub fn section_cells(
     pts
 }
 
-/// The farthest cell of the body (depth > 0) from `end` along `dir`, grown from the
-/// end's cell through body cells ahead of it (never more than a cell behind) and
-/// within `reach`.
+/// The far end of the body from `end` along `dir`: grown from the end's cell through
+/// body cells (depth > 0) ahead of it (never more than a cell behind) and within
+/// `reach`; the mean of the cells within a cell of the farthest, so a round end
+/// (the crown of the head) gives its middle, not a corner.
 pub fn farthest_ahead(grid: &Grid, depth: &[f32], end: Vec3, dir: Vec3, reach: f32) -> Vec3 {
     let Some(c0) = grid.cell_of(end) else {
         return end;
@@ -191,13 +192,10 @@ pub fn farthest_ahead(grid: &Grid, depth: &[f32], end: Vec3, dir: Vec3, reach: f
     let mut seen = std::collections::HashSet::new();
     let mut stack = vec![c0];
     seen.insert(grid.index(c0));
-    let mut best = (0.0f32, end);
+    let mut reached: Vec<(f32, Vec3)> = Vec::new();
     while let Some(c) = stack.pop() {
         let p = grid.centre(c);
-        let ahead = (p - end).dot(dir);
-        if ahead > best.0 {
-            best = (ahead, p);
-        }
+        reached.push(((p - end).dot(dir), p));
         for (o, _) in crate::voxel::neighbours26() {
             let m = c + o;
             if !grid.contains(m) {
@@ -214,7 +212,16 @@ pub fn farthest_ahead(grid: &Grid, depth: &[f32], end: Vec3, dir: Vec3, reach: f
             }
         }
     }
-    best.1
+    let far = reached.iter().map(|r| r.0).fold(0.0f32, f32::max);
+    let cap: Vec<Vec3> = reached
+        .iter()
+        .filter(|r| r.0 >= far - grid.size)
+        .map(|r| r.1)
+        .collect();
+    if far <= 0.0 || cap.is_empty() {
+        return end;
+    }
+    cap.iter().copied().sum::<Vec3>() / cap.len() as f32
 }
 
 /// `p` itself when its cell lies at least 2.5 cells deep inside the body, else the
