@@ -524,7 +524,17 @@ pub fn build_skeleton(
         let Some(&end) = pts.last() else {
             return Vec3::ZERO;
         };
-        let before = pts.get(pts.len().saturating_sub(4)).copied().unwrap_or(end);
+        // The head's direction is its whole axis (neck to crown): its last layers
+        // curve over the skull. A limb's is its last few points.
+        let back = if chain.part == Part::Head {
+            pts.len()
+        } else {
+            4
+        };
+        let before = pts
+            .get(pts.len().saturating_sub(back))
+            .copied()
+            .unwrap_or(end);
         let dir = (end - before).normalize_or_zero();
         let far = farthest_ahead(grid, depth, end, dir, params.tip_reach);
         far + (far - end).normalize_or_zero() * grid.size * 0.5
