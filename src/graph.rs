@@ -135,18 +135,24 @@ fn chain_length(regions: &[Region], path: &[usize]) -> f32 {
         .sum()
 }
 
-/// Path from `a` to `b` through the tree (a first).
-fn tree_path(regions: &[Region], a: usize, b: usize) -> Vec<usize> {
+/// Both nodes' paths to the root, and the index in each of their lowest common
+/// ancestor.
+fn paths_to_lca(regions: &[Region], a: usize, b: usize) -> (Vec<usize>, Vec<usize>, usize, usize) {
     let pa = path_to_root(regions, a);
     let pb = path_to_root(regions, b);
-    let mut ia = pa.len();
-    let mut ib = pb.len();
+    let (mut ia, mut ib) = (pa.len(), pb.len());
     while ia > 0 && ib > 0 && pa[ia - 1] == pb[ib - 1] {
         ia -= 1;
         ib -= 1;
     }
-    // pa[ia] == pb[ib] is the lowest common ancestor
-    let mut path: Vec<usize> = pa[..=ia.min(pa.len() - 1)].to_vec();
+    let (ia, ib) = (ia.min(pa.len() - 1), ib.min(pb.len() - 1));
+    (pa, pb, ia, ib)
+}
+
+/// Path from `a` to `b` through the tree (a first).
+fn tree_path(regions: &[Region], a: usize, b: usize) -> Vec<usize> {
+    let (pa, pb, ia, ib) = paths_to_lca(regions, a, b);
+    let mut path: Vec<usize> = pa[..=ia].to_vec();
     path.extend(pb[..ib].iter().rev());
     path
 }
@@ -270,15 +276,8 @@ pub fn check_limbs(regions: &[Region], topo: &Topology) -> Result<(), NotHuman> 
 }
 
 fn lca(regions: &[Region], a: usize, b: usize) -> usize {
-    let pa = path_to_root(regions, a);
-    let pb = path_to_root(regions, b);
-    let mut ia = pa.len();
-    let mut ib = pb.len();
-    while ia > 0 && ib > 0 && pa[ia - 1] == pb[ib - 1] {
-        ia -= 1;
-        ib -= 1;
-    }
-    pa[ia.min(pa.len() - 1)]
+    let (pa, _, ia, _) = paths_to_lca(regions, a, b);
+    pa[ia]
 }
 
 /// A point of the curve skeleton.

@@ -502,22 +502,17 @@ pub fn build_rig(sk: &CurveSkeleton, up: Vec3, front: Vec3, height: f32) -> Rig 
     put(Bone::Chest, chest, neck, 0.6);
     put(Bone::Neck, neck, head, 0.6);
     put(Bone::Head, head, head_top, 0.7);
+    use Bone::*;
+    let arm_bones = [
+        [LeftShoulder, LeftUpperArm, LeftLowerArm, LeftHand],
+        [RightShoulder, RightUpperArm, RightLowerArm, RightHand],
+    ];
+    let leg_bones = [
+        [LeftUpperLeg, LeftLowerLeg, LeftFoot, LeftToes],
+        [RightUpperLeg, RightLowerLeg, RightFoot, RightToes],
+    ];
     for (l, side) in [(&al, 0usize), (&ar, 1)] {
-        let (sh, ua, la_, hd) = if side == 0 {
-            (
-                Bone::LeftShoulder,
-                Bone::LeftUpperArm,
-                Bone::LeftLowerArm,
-                Bone::LeftHand,
-            )
-        } else {
-            (
-                Bone::RightShoulder,
-                Bone::RightUpperArm,
-                Bone::RightLowerArm,
-                Bone::RightHand,
-            )
-        };
+        let [sh, ua, la_, hd] = arm_bones[side];
         // The shoulder (clavicle) starts beside the neck, a little below it.
         let clav = chest.lerp(neck, 0.75);
         // The shoulder joint: 30 % from the arm (its upper segment's axis), 70 % from
@@ -532,21 +527,7 @@ pub fn build_rig(sk: &CurveSkeleton, up: Vec3, front: Vec3, height: f32) -> Rig 
         put(hd, l.end, l.tip, 0.6);
     }
     for (l, side) in [(&lgl, 0usize), (&lgr, 1)] {
-        let (ul, ll_, ft, toe) = if side == 0 {
-            (
-                Bone::LeftUpperLeg,
-                Bone::LeftLowerLeg,
-                Bone::LeftFoot,
-                Bone::LeftToes,
-            )
-        } else {
-            (
-                Bone::RightUpperLeg,
-                Bone::RightLowerLeg,
-                Bone::RightFoot,
-                Bone::RightToes,
-            )
-        };
+        let [ul, ll_, ft, toe] = leg_bones[side];
         let toes = l.end.lerp(l.tip, 0.65);
         put(ul, l.root, l.mid, 0.6);
         put(ll_, l.mid, l.end, l.mid_conf);
