@@ -180,13 +180,11 @@ fn decompose_peeled(
         occ = voxel::occupancy(&grid, &local);
     }
     tick("grid occupancy");
-    // Outliers and specks: drop surface components far smaller than the body.
-    let surface = voxel::keep_large_components(&grid, &occ, 0.05);
-    let dirs: u8 = std::env::var("DIRS")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(5);
-    let solid = voxel::solid_fill(&grid, &surface, dirs);
+    // Outliers and specks: drop surface components far smaller than the body (a
+    // foot torn off by a hole in the scan is not a speck: it is bridged back below).
+    let surface = voxel::keep_large_components(&grid, &occ, 0.003);
+    let solid = voxel::solid_fill(&grid, &surface, 5);
+    let solid = voxel::bridge_gaps(&grid, &solid, 4, 0.003);
     let solid = voxel::keep_large_components(&grid, &solid, 1.0);
     tick("solid fill");
     // A body whose surface did not close (too sparse, or torn open) fills only a part

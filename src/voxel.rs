@@ -191,6 +191,73 @@ pub fn solid_fill(grid: &Grid, surface: &[bool], min_dirs: u8) -> Vec<bool> {
         .collect()
 }
 
+/// Joins pieces torn off the body by holes in a scan (a foot cut off at a torn ankle):
+/// every component of at least `min_fraction` of the largest's size is bridged to the
+/// largest through the shortest run of empty cells, if that run is at most `max_gap`
+/// cells long. Returns the joined set; pieces farther away stay apart.
+pub fn bridge_gaps(grid: &Grid, set: &[bool], max_gap: usize, min_fraction: f32) -> Vec<bool> {
+    let (label, sizes) = components(grid, set);
+    let Some((main, &largest)) = sizes.iter().enumerate().max_by_key(|(_, s)| **s) else {
+        return set.to_vec();
+    };
+    let nb = neighbours26();
+    let mut out = set.to_vec();
+    for (id, &size) in sizes.iter().enumerate() {
+        if id == main || (size as f32) < min_fraction * largest as f32 {
+            continue;
+        }
+        // Breadth-first from the piece through empty cells, up to max_gap steps.
+        let mut from: std::collections::HashMap<usize, usize> = std::collections::HashMap::new();
+        let mut frontier: Vec<usize> = (0..set.len()).filter(|&i| label[i] == id as u32).collect();
+        for &i in &frontier {
+            from.insert(i, usize::MAX);
+        }
+        let mut hit = None;
+        'grow: for _ in 0..=max_gap {
+            let mut next = Vec::new();
+            for &i in &frontier {
+                let c = grid.cell(i);
+                for (d, _) in nb.iter() {
+                    let m = c + *d;
+                    if !grid.contains(m) {
+                        continue;
+                    }
+                    let j = grid.index(m);
+                    if from.contains_key(&j) {
+                        continue;
+                    }
+                    if label[j] == main as u32 {
+                        hit = Some(i);
+                        break 'grow;
+                    }
+                    if !set[j] {
+                        from.insert(j, i);
+                        next.push(j);
+                    }
+                }
+            }
+            frontier = next;
+        }
+        // Walk back from the cell that touched the body, filling the bridge.
+        let mut k = hit;
+        while let Some(i) = k {
+            if i == usize::MAX || set[i] {
+                break;
+            }
+            out[i] = true;
+            k = from.get(&i).copied();
+        }
+        if hit.is_some() {
+            for (i, &l) in label.iter().enumerate() {
+                if l == id as u32 {
+                    out[i] = true;
+                }
+            }
+        }
+    }
+    out
+}
+
 #[derive(Copy, Clone, PartialEq)]
 struct Item(f32, u32);
 impl Eq for Item {}
@@ -308,6 +375,29 @@ mod tests {
         let dep = depth(&grid, &solid);
         let centre = grid.index(grid.cell_of(Vec3::ZERO).unwrap());
         assert!((dep[centre] * 0.05 - 1.0).abs() < 0.12, "{}", dep[centre]);
+    }
+
+    #[test]
+    fn a_torn_off_piece_is_bridged_back_and_a_far_one_is_not() {
+        let grid = Grid {
+            origin: Vec3::ZERO,
+            size: 1.0,
+            dims: IVec3::new(30, 3, 1),
+        };
+        let mut set = vec![false; grid.len()];
+        for x in 0..10 {
+            set[grid.index(IVec3::new(x, 1, 0))] = true; // the body
+        }
+        for x in 13..16 {
+            set[grid.index(IVec3::new(x, 1, 0))] = true; // a piece 3 cells away
+        }
+        for x in 26..29 {
+            set[grid.index(IVec3::new(x, 1, 0))] = true; // a piece 10 cells away
+        }
+        let joined = bridge_gaps(&grid, &set, 4, 0.1);
+        let (_, sizes) = components(&grid, &joined);
+        assert_eq!(sizes.len(), 2, "{sizes:?}");
+        assert!(sizes.contains(&(10 + 3 + 3)), "{sizes:?}");
     }
 
     #[test]
