@@ -360,7 +360,13 @@ pub fn to_glb(scene: &ExportScene) -> Result<Vec<u8>> {
 /// An existing file is kept (and `Error::Output` returned) unless `force`; on any failure no
 /// partial output file is left behind.
 pub fn write_glb(path: &Path, scene: &ExportScene, force: bool) -> Result<()> {
-    let bytes = to_glb(scene)?;
+    write_atomic(path, &to_glb(scene)?, force)
+}
+
+/// Writes `bytes` to `path` through a temporary file in the same folder, so the file
+/// is either complete or absent. Refuses (`Error::output`) to replace an existing file
+/// unless `force`; never leaves a partial file.
+pub fn write_atomic(path: &Path, bytes: &[u8], force: bool) -> Result<()> {
     let exists = || fs::symlink_metadata(path).is_ok();
     let refuse = || Error::output(path, "already exists (use --force to replace it)");
     if !force && exists() {
@@ -388,7 +394,7 @@ pub fn write_glb(path: &Path, scene: &ExportScene, force: bool) -> Result<()> {
         let _ = fs::remove_file(&tmp);
         e
     };
-    write_new_file(&tmp, &bytes)
+    write_new_file(&tmp, bytes)
         .map_err(|e| discard(Error::output(path, format!("cannot write: {e}"))))?;
 
     if force {

@@ -256,6 +256,18 @@ pub fn check_limbs(regions: &[Region], topo: &Topology) -> Result<(), NotHuman> 
             "no human limb structure: the extremities' widths (head {head:.3}, arms {arm:.3}, legs {leg:.3}) do not fit a human's"
         )));
     }
+    // Legs meet the torso well below where the arms and the head do; a blob's
+    // "limbs" all leave from one place.
+    let torso_len = chain_length(regions, &topo.torso.regions);
+    let leg_len = 0.5
+        * (chain_length(regions, &topo.legs[0].regions)
+            + chain_length(regions, &topo.legs[1].regions));
+    if torso_len < 0.2 * leg_len {
+        return Err(NotHuman(format!(
+            "no human limb structure: no torso between the legs and the arms (it is {:.0} % of a leg's length)",
+            100.0 * torso_len / leg_len.max(f32::MIN_POSITIVE)
+        )));
+    }
     for (what, c) in [
         ("arm", &topo.arms[0]),
         ("arm", &topo.arms[1]),

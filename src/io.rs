@@ -812,6 +812,11 @@ mod ply {
             if is_vertex {
                 positions.reserve(el.count.min(text.len() / 2));
             }
+            if el.props.is_empty() {
+                // A record without properties holds no tokens: nothing to read, and a
+                // huge count must not become a huge empty loop.
+                continue;
+            }
             for r in 0..el.count {
                 let mut xyz = [0f64; 3];
                 for (pi, p) in el.props.iter().enumerate() {

@@ -5,6 +5,8 @@
 //! → [`graph`] (labels, §4.3) → [`refine`] (§4.3–4.4) → [`humanoid`] → [`skin`] →
 //! [`export`]. [`skeleton`] and [`pipeline`] wire them; [`debug`] draws each stage.
 
+pub mod batch;
+pub mod bvh;
 pub mod debug;
 pub mod draw;
 pub mod error;

@@ -284,3 +284,22 @@ pub fn rig_json(out: &RigOutput, opts: &RigOptions) -> serde_json::Value {
         .collect();
     serde_json::json!({ "joints": joints, "up": (r * out.rig.up).normalize_or(Vec3::Y).to_array(), "front": front.to_array() })
 }
+
+/// Writes the rig's rest skeleton as BVH (same frame and names as the glb would have),
+/// atomically; an existing file is replaced only with `force`.
+pub fn write_rig_bvh(out: &RigOutput, dest: &Path, opts: &RigOptions, force: bool) -> Result<()> {
+    let (r, scale, origin, offset) = output_transform(out, opts.frame);
+    let map = |p: Vec3| r * (p - origin) * scale + offset;
+    let joints: Vec<crate::bvh::BvhJoint> = out
+        .rig
+        .joints
+        .iter()
+        .map(|j| crate::bvh::BvhJoint {
+            name: opts.naming.name(j.bone),
+            parent: j.parent,
+            head: map(j.position),
+            tail: map(j.tail),
+        })
+        .collect();
+    export::write_atomic(dest, crate::bvh::to_bvh(&joints).as_bytes(), force)
+}

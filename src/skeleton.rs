@@ -114,9 +114,14 @@ pub fn extract(points: &[Vec3], params: &SkeletonParams) -> Result<SkeletonResul
             grid_cells: (params.grid_cells as f32 * factor) as usize,
             ..*params
         };
-        let attempt =
-            decompose_peeled(points, &p, peel).and_then(|stages| skeletonize(points, stages, &p));
-        match attempt {
+        // A shape that does not even decompose (flat, sparse, torn open) is refused at
+        // once: the retries are for limbs fused by contact, not for those.
+        let stages = match decompose_peeled(points, &p, peel) {
+            Ok(s) => s,
+            Err(e) if first_error.is_none() => return Err(e),
+            Err(_) => continue,
+        };
+        match skeletonize(points, stages, &p) {
             Ok(r) => return Ok(r),
             Err(e) => {
                 first_error.get_or_insert(e);
@@ -165,6 +170,11 @@ fn decompose_peeled(
     let local = frame.points_to_local(points);
     let (lo, hi) = normalize::oriented_bounds(&local);
     let extent = (hi - lo).max_element();
+    if !(extent.is_finite() && lo.is_finite() && hi.is_finite()) {
+        return Err(SkeletonError(
+            "the coordinates are too large to measure (their extent overflows)".into(),
+        ));
+    }
     tick("normalize (PCA, frame)");
 
     // Grid: μ from the extent, coarsened where the cloud is too sparse to close the surface.
@@ -190,15 +200,17 @@ fn decompose_peeled(
     // A body whose surface did not close (too sparse, or torn open) fills only a part
     // of what the points span.
     let span = |set: &[bool]| {
-        let (mut lo_y, mut hi_y) = (i32::MAX, i32::MIN);
-        for (i, &v) in set.iter().enumerate() {
-            if v {
-                let y = grid.cell(i).y;
-                lo_y = lo_y.min(y);
-                hi_y = hi_y.max(y);
-            }
+        let ys = set
+            .iter()
+            .enumerate()
+            .filter(|(_, v)| **v)
+            .map(|(i, _)| grid.cell(i).y);
+        let (lo_y, hi_y) = ys.fold((i32::MAX, i32::MIN), |(a, b), y| (a.min(y), b.max(y)));
+        if hi_y < lo_y {
+            0.0
+        } else {
+            (hi_y - lo_y + 1) as f32
         }
-        (hi_y - lo_y + 1).max(0) as f32
     };
     if span(&solid) < 0.7 * span(&surface) {
         return Err(SkeletonError(format!(

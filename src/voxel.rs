@@ -202,16 +202,21 @@ pub fn bridge_gaps(grid: &Grid, set: &[bool], max_gap: usize, min_fraction: f32)
     };
     let nb = neighbours26();
     let mut out = set.to_vec();
-    for (id, &size) in sizes.iter().enumerate() {
-        if id == main || (size as f32) < min_fraction * largest as f32 {
-            continue;
+    // The cells of each component, gathered in one pass.
+    let mut cells: Vec<Vec<usize>> = vec![Vec::new(); sizes.len()];
+    for (i, &l) in label.iter().enumerate() {
+        if l != u32::MAX
+            && l as usize != main
+            && sizes[l as usize] as f32 >= min_fraction * largest as f32
+        {
+            cells[l as usize].push(i);
         }
+    }
+    for piece in cells.iter().filter(|c| !c.is_empty()) {
         // Breadth-first from the piece through empty cells, up to max_gap steps.
-        let mut from: std::collections::HashMap<usize, usize> = std::collections::HashMap::new();
-        let mut frontier: Vec<usize> = (0..set.len()).filter(|&i| label[i] == id as u32).collect();
-        for &i in &frontier {
-            from.insert(i, usize::MAX);
-        }
+        let mut from: std::collections::HashMap<usize, usize> =
+            piece.iter().map(|&i| (i, usize::MAX)).collect();
+        let mut frontier = piece.clone();
         let mut hit = None;
         'grow: for _ in 0..=max_gap {
             let mut next = Vec::new();
@@ -248,10 +253,8 @@ pub fn bridge_gaps(grid: &Grid, set: &[bool], max_gap: usize, min_fraction: f32)
             k = from.get(&i).copied();
         }
         if hit.is_some() {
-            for (i, &l) in label.iter().enumerate() {
-                if l == id as u32 {
-                    out[i] = true;
-                }
+            for &i in piece {
+                out[i] = true;
             }
         }
     }

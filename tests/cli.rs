@@ -104,6 +104,18 @@ fn bad_inputs_get_one_line_exit_2_and_no_output() {
         b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n",
     )
     .expect("write");
+    // Found by fuzzing: an element with no properties and a huge count (it hung).
+    let mut hang = String::from("ply\nformat ascii 1.0\nelement vertex 200\nproperty float x\nproperty float y\nproperty float z\nelement junk 9999999999999999\nend_header\n");
+    for i in 0..200 {
+        hang.push_str(&format!("{} {} 0\n", i % 10, i / 10));
+    }
+    std::fs::write(d.join("hang.ply"), hang).expect("write");
+    // Found by fuzzing: finite coordinates whose extent overflows f32.
+    let huge: Vec<[f32; 3]> = sphere
+        .iter()
+        .map(|p| [p[0] * 3e38, p[1] * 3e38, p[2] * 3e38])
+        .collect();
+    write_ply_xyz(&d.join("huge.ply"), &huge);
     let cases = [
         ("missing.ply", "not found"),
         ("empty.ply", "empty"),
@@ -118,6 +130,8 @@ fn bad_inputs_get_one_line_exit_2_and_no_output() {
         ("line.ply", "line"),
         ("sphere.ply", ""),
         ("box.ply", ""),
+        ("hang.ply", "plane"),
+        ("huge.ply", "too large"),
     ];
     for (file, needle) in cases {
         let input = d.join(file);

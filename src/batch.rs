@@ -1,0 +1,482 @@
+//! Rigging many scans at once: which files a `DIR` or `GLOB` names, one rig per file on
+//! a thread pool of its own, a record per file (status, exit class, stage timings,
+//! confidences), the JSON-lines report and the summary table.
+//!
+//! A file that cannot be rigged never stops the others: its record carries the error.
+//! Progress is the caller's business — [`run`] calls back once per finished file.
+
+use crate::error::{Error, Result};
+use crate::pipeline::{self, RigOptions};
+use rayon::prelude::*;
+use std::ffi::OsString;
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// File extensions (any case) a folder or a glob is searched for.
+pub const SCAN_EXTENSIONS: [&str; 8] = ["ply", "obj", "glb", "gltf", "xyz", "pts", "csv", "txt"];
+
+/// True when the file name ends in one of [`SCAN_EXTENSIONS`].
+pub fn is_scan(path: &Path) -> bool {
+    path.extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| SCAN_EXTENSIONS.iter().any(|s| e.eq_ignore_ascii_case(s)))
+}
+
+/// Shell-style matching of one file name: `*` is any run of characters (none
+/// included), `?` exactly one; everything else stands for itself, case included.
+pub fn glob_match(pattern: &str, name: &str) -> bool {
+    let p: Vec<char> = pattern.chars().collect();
+    let n: Vec<char> = name.chars().collect();
+    let (mut i, mut j) = (0usize, 0usize);
+    // Where the last `*` was, and the name position it is currently taken to end at.
+    let mut star: Option<(usize, usize)> = None;
+    while j < n.len() {
+        match p.get(i) {
+            Some('*') => {
+                star = Some((i, j));
+                i += 1;
+            }
+            Some(&c) if c == '?' || c == n[j] => {
+                i += 1;
+                j += 1;
+            }
+            _ => match star {
+                // Let the last `*` swallow one more character and retry from there.
+                Some((si, sj)) => {
+                    star = Some((si, sj + 1));
+                    i = si + 1;
+                    j = sj + 1;
+                }
+                None => return false,
+            },
+        }
+    }
+    p[i..].iter().all(|&c| c == '*')
+}
+
+fn has_wildcard(s: &str) -> bool {
+    s.contains('*') || s.contains('?')
+}
+
+fn is_hidden(name: &str) -> bool {
+    name.starts_with('.')
+}
+
+/// The sorted scan files of `dir` whose names satisfy `keep` (hidden files skipped).
+fn scan_files(dir: &Path, keep: impl Fn(&str) -> bool) -> Result<Vec<PathBuf>> {
+    let entries =
+        fs::read_dir(dir).map_err(|e| Error::bad_input(dir, format!("cannot list: {e}")))?;
+    let mut found: Vec<PathBuf> = entries
+        .filter_map(|e| e.ok())
+        .filter(|e| {
+            let name = e.file_name();
+            let name = name.to_string_lossy();
+            keep(&name) && e.path().is_file() && is_scan(&e.path())
+        })
+        .map(|e| e.path())
+        .collect();
+    found.sort();
+    Ok(found)
+}
+
+/// What the command line named: the files in order, and one note per argument that
+/// named nothing (a folder without scans, a glob matching none).
+pub struct Inputs {
+    pub files: Vec<PathBuf>,
+    pub notes: Vec<String>,
+}
+
+/// Expands each argument: a folder gives its scan files (not its subfolders), a path
+/// whose file-name part has `*` or `?` gives the matching scan files of its folder,
+/// and anything else is taken as one file (a missing one fails when it is read, so it
+/// is reported like any other bad input). Files named twice are kept once.
+pub fn collect_inputs(args: &[PathBuf]) -> Result<Inputs> {
+    let mut files: Vec<PathBuf> = Vec::new();
+    let mut notes = Vec::new();
+    let mut seen = std::collections::HashSet::new();
+    for arg in args {
+        let name = arg
+            .file_name()
+            .map(|n| n.to_string_lossy().to_string())
+            .unwrap_or_default();
+        let found = if arg.is_dir() {
+            scan_files(arg, |n| !is_hidden(n))?
+        } else if has_wildcard(&name) {
+            let dir = match arg.parent() {
+                Some(p) if !p.as_os_str().is_empty() => p,
+                _ => Path::new("."),
+            };
+            if has_wildcard(&dir.to_string_lossy()) {
+                return Err(Error::bad_input(
+                    arg,
+                    "wildcards (* and ?) work only in the file name, not in folder names",
+                ));
+            }
+            if !dir.is_dir() {
+                return Err(Error::bad_input(arg, "the folder does not exist"));
+            }
+            let dotted = is_hidden(&name);
+            scan_files(dir, |n| (dotted || !is_hidden(n)) && glob_match(&name, n))?
+        } else {
+            vec![arg.clone()]
+        };
+        if found.is_empty() {
+            notes.push(format!(
+                "{}: no scan files ({})",
+                arg.display(),
+                SCAN_EXTENSIONS.join(", ")
+            ));
+        }
+        for f in found {
+            let key = f.canonicalize().unwrap_or_else(|_| f.clone());
+            if seen.insert(key) {
+                files.push(f);
+            }
+        }
+    }
+    Ok(Inputs { files, notes })
+}
+
+/// `OUTDIR/<stem>.glb`.
+pub fn output_for(input: &Path, out_dir: &Path) -> PathBuf {
+    let mut name: OsString = input
+        .file_stem()
+        .map(|s| s.to_os_string())
+        .unwrap_or_else(|| "scan".into());
+    name.push(".glb");
+    out_dir.join(name)
+}
+
+/// Refuses to write over the input, or over an existing file without `force`.
+pub fn check_output(input: &Path, output: &Path, force: bool) -> Result<()> {
+    if let (Ok(a), Ok(b)) = (input.canonicalize(), output.canonicalize()) {
+        if a == b {
+            return Err(Error::output(
+                output,
+                "is the input file; choose another output",
+            ));
+        }
+    }
+    if fs::symlink_metadata(output).is_ok() && !force {
+        return Err(Error::output(
+            output,
+            "already exists; pass --force to replace it",
+        ));
+    }
+    Ok(())
+}
+
+/// Writes `bytes` atomically; see [`crate::export::write_atomic`].
+pub use crate::export::write_atomic;
+
+/// Seconds per stage of one rig: the skeleton's own stages, then the wall time of
+/// everything else around them.
+pub type Timings = Vec<(String, f64)>;
+
+/// The stage timings of a finished rig: each skeleton stage, the rest of the rig
+/// (reading the file, earlier skeleton attempts, the rig and the weights), and the
+/// caller's `extra` wall times. `rig_seconds` is the wall time of `pipeline::rig_file`.
+pub fn rig_timings(out: &pipeline::RigOutput, rig_seconds: f64, extra: &[(&str, f64)]) -> Timings {
+    let stages = &out.skeleton.stages.timings;
+    let mut t: Timings = stages.iter().map(|(s, v)| (s.to_string(), *v)).collect();
+    let inside: f64 = stages.iter().map(|(_, v)| v).sum();
+    t.push((
+        "read, other attempts, rig and weights".into(),
+        (rig_seconds - inside).max(0.0),
+    ));
+    t.extend(extra.iter().map(|(s, v)| (s.to_string(), *v)));
+    t
+}
+
+/// The outcome of one input.
+pub struct Record {
+    pub input: PathBuf,
+    /// Where the glb was written (`None` when nothing was).
+    pub output: Option<PathBuf>,
+    pub error: Option<Error>,
+    /// Wall time for this input.
+    pub seconds: f64,
+    pub timings: Timings,
+    pub front_confidence: Option<f32>,
+    /// Joint name (in the chosen naming) and confidence, in rig order.
+    pub joint_confidence: Vec<(String, f32)>,
+}
+
+impl Record {
+    pub fn ok(&self) -> bool {
+        self.error.is_none()
+    }
+    /// 0 done, 2 bad input, 1 internal or output error.
+    pub fn exit_class(&self) -> i32 {
+        self.error.as_ref().map_or(0, Error::exit_code)
+    }
+    /// The error without the input's path in front (the record names the input).
+    pub fn short_error(&self) -> Option<String> {
+        self.error.as_ref().map(|e| match e {
+            Error::BadInput { path, msg } if Path::new(path) == self.input => msg.clone(),
+            e => e.to_string(),
+        })
+    }
+    /// One line of the report (seconds to the microsecond, confidences to 1e-4).
+    pub fn to_json(&self) -> serde_json::Value {
+        let round = |x: f64, scale: f64| (x * scale).round() / scale;
+        let timings: Vec<serde_json::Value> = self
+            .timings
+            .iter()
+            .map(|(s, v)| serde_json::json!({"stage": s, "seconds": round(*v, 1e6)}))
+            .collect();
+        let joints: serde_json::Map<String, serde_json::Value> = self
+            .joint_confidence
+            .iter()
+            .map(|(n, c)| (n.clone(), serde_json::json!(round(*c as f64, 1e4))))
+            .collect();
+        serde_json::json!({
+            "input": self.input.display().to_string(),
+            "output": self.output.as_ref().map(|o| o.display().to_string()),
+            "status": if self.ok() { "ok" } else { "error" },
+            "error": self.error.as_ref().map(|e| e.to_string()),
+            "exit_class": self.exit_class(),
+            "seconds": round(self.seconds, 1e6),
+            "timings": timings,
+            "front_confidence": self.front_confidence.map(|c| round(c as f64, 1e4)),
+            "joint_confidence": if self.ok() { serde_json::Value::Object(joints) } else { serde_json::Value::Null },
+        })
+    }
+}
+
+/// How to rig each input of a batch.
+pub struct BatchOptions<'a> {
+    pub rig: &'a RigOptions,
+    pub out_dir: &'a Path,
+    /// Replace existing outputs.
+    pub force: bool,
+    /// Debug pictures of input `x.ply` go to `debug_dir/x/`.
+    pub debug_dir: Option<&'a Path>,
+    /// Worker threads; 0 means one per available core.
+    pub threads: usize,
+}
+
+fn panic_message(p: &(dyn std::any::Any + Send)) -> String {
+    p.downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| p.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "unknown panic".into())
+}
+
+/// Rigs one input into `output`. Never panics: a panic inside the pipeline becomes an
+/// internal error of this input.
+pub fn rig_one(input: &Path, output: &Path, opts: &BatchOptions) -> Record {
+    let start = Instant::now();
+    let mut rec = Record {
+        input: input.to_path_buf(),
+        output: None,
+        error: None,
+        seconds: 0.0,
+        timings: Vec::new(),
+        front_confidence: None,
+        joint_confidence: Vec::new(),
+    };
+    let work = || -> Result<()> {
+        check_output(input, output, opts.force)?;
+        let t = Instant::now();
+        let out = pipeline::rig_file(input, opts.rig)?;
+        let rig_seconds = t.elapsed().as_secs_f64();
+        let mut extra = Vec::new();
+        if let Some(dir) = opts.debug_dir {
+            let t = Instant::now();
+            let stem = input.file_stem().unwrap_or_else(|| "scan".as_ref());
+            let dir = dir.join(stem);
+            write_debug(&dir, &out, opts.rig)?;
+            extra.push(("debug pictures", t.elapsed().as_secs_f64()));
+        }
+        let t = Instant::now();
+        pipeline::write_rig_glb(&out, input, output, opts.rig, opts.force)?;
+        extra.push(("write glb", t.elapsed().as_secs_f64()));
+        rec.timings = rig_timings(&out, rig_seconds, &extra);
+        rec.front_confidence = Some(out.skeleton.front_confidence);
+        rec.joint_confidence = out
+            .rig
+            .joints
+            .iter()
+            .map(|j| (opts.rig.naming.name(j.bone), j.confidence))
+            .collect();
+        rec.output = Some(output.to_path_buf());
+        Ok(())
+    };
+    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(work))
+        .unwrap_or_else(|p| Err(Error::Internal(format!("panicked: {}", panic_message(&*p)))));
+    if let Err(e) = result {
+        rec.error = Some(e);
+        rec.output = None;
+        rec.timings.clear();
+        rec.joint_confidence.clear();
+        rec.front_confidence = None;
+    }
+    rec.seconds = start.elapsed().as_secs_f64();
+    rec
+}
+
+/// The debug pictures of one rig (the stages, then the rig).
+pub fn write_debug(dir: &Path, out: &pipeline::RigOutput, opts: &RigOptions) -> Result<()> {
+    crate::debug::write_skeleton_stages(dir, &out.slicing_points, &out.skeleton)
+        .and_then(|_| crate::debug::write_rig(dir, &out.slicing_points, &out.rig, &opts.naming))
+        .map_err(|e| Error::output(dir, e.to_string()))
+}
+
+/// Rigs every input on a pool of `opts.threads` threads; `on_done` is called (from the
+/// worker threads) as each input finishes. Records come back in input order. Inputs
+/// whose output name another input already takes fail without being read.
+pub fn run(
+    inputs: &[PathBuf],
+    opts: &BatchOptions,
+    on_done: &(dyn Fn(&Record) + Sync),
+) -> Result<Vec<Record>> {
+    fs::create_dir_all(opts.out_dir)
+        .map_err(|e| Error::output(opts.out_dir, format!("cannot create the folder: {e}")))?;
+    let threads = if opts.threads == 0 {
+        std::thread::available_parallelism().map_or(1, |n| n.get())
+    } else {
+        opts.threads
+    };
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .thread_name(|i| format!("slicerig-batch-{i}"))
+        .build()
+        .map_err(|e| Error::Internal(format!("cannot start {threads} threads: {e}")))?;
+    // The first input with a given output name owns it.
+    let mut owner: std::collections::HashMap<PathBuf, usize> = Default::default();
+    let jobs: Vec<(PathBuf, Option<usize>)> = inputs
+        .iter()
+        .enumerate()
+        .map(|(k, input)| {
+            let out = output_for(input, opts.out_dir);
+            let first = *owner.entry(out.clone()).or_insert(k);
+            (out, (first != k).then_some(first))
+        })
+        .collect();
+    let records = pool.install(|| {
+        inputs
+            .par_iter()
+            .zip(jobs.par_iter())
+            .map(|(input, (output, clash))| {
+                let rec = match clash {
+                    Some(first) => Record {
+                        input: input.clone(),
+                        output: None,
+                        error: Some(Error::output(
+                            output,
+                            format!(
+                                "is already the output of {}; rename one of the two inputs",
+                                inputs[*first].display()
+                            ),
+                        )),
+                        seconds: 0.0,
+                        timings: Vec::new(),
+                        front_confidence: None,
+                        joint_confidence: Vec::new(),
+                    },
+                    None => rig_one(input, output, opts),
+                };
+                on_done(&rec);
+                rec
+            })
+            .collect()
+    });
+    Ok(records)
+}
+
+/// The report: one JSON object per line, in input order.
+pub fn report_jsonl(records: &[Record]) -> String {
+    let mut s = String::new();
+    for r in records {
+        s.push_str(&r.to_json().to_string());
+        s.push('\n');
+    }
+    s
+}
+
+/// The process exit code of a batch: 1 if any input failed for an internal or output
+/// reason, else 2 if any input was bad, else 0.
+pub fn exit_code(records: &[Record]) -> i32 {
+    let classes: Vec<i32> = records.iter().map(Record::exit_class).collect();
+    if classes.contains(&1) {
+        1
+    } else if classes.contains(&2) {
+        2
+    } else {
+        0
+    }
+}
+
+/// The summary table: input, status, seconds, error; then a line of totals.
+pub fn summary_table(records: &[Record]) -> String {
+    let rows: Vec<[String; 4]> = records
+        .iter()
+        .map(|r| {
+            [
+                r.input.display().to_string(),
+                if r.ok() { "ok" } else { "error" }.to_string(),
+                format!("{:.2}", r.seconds),
+                r.short_error().unwrap_or_default(),
+            ]
+        })
+        .collect();
+    let head = ["input", "status", "seconds", "error"].map(String::from);
+    let width = |k: usize| {
+        rows.iter()
+            .chain(std::iter::once(&head))
+            .map(|r| r[k].chars().count())
+            .max()
+            .unwrap_or(0)
+    };
+    let (w0, w1, w2) = (width(0), width(1), width(2));
+    let mut s = String::new();
+    for r in std::iter::once(&head).chain(&rows) {
+        let line = format!("{:<w0$}  {:<w1$}  {:>w2$}  {}", r[0], r[1], r[2], r[3]);
+        s.push_str(line.trim_end());
+        s.push('\n');
+    }
+    let ok = records.iter().filter(|r| r.ok()).count();
+    let bad = records.iter().filter(|r| r.exit_class() == 2).count();
+    let other = records.len() - ok - bad;
+    s.push_str(&format!(
+        "{ok} rigged, {bad} bad input{}, {other} other error{}\n",
+        if bad == 1 { "" } else { "s" },
+        if other == 1 { "" } else { "s" }
+    ));
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn globs() {
+        assert!(glob_match("*_scan.ply", "a_scan.ply"));
+        assert!(glob_match("*_scan.ply", "_scan.ply"));
+        assert!(!glob_match("*_scan.ply", "a_scan.obj"));
+        assert!(glob_match("a?c*", "abc"));
+        assert!(glob_match("a?c*", "abcdef"));
+        assert!(!glob_match("a?c", "ac"));
+        assert!(glob_match("*", ""));
+        assert!(glob_match("**a*b", "xxaYYb"));
+        assert!(!glob_match("*a*b", "xxaYYbc"));
+        assert!(glob_match("*.*", "scan.tar.gz"));
+        assert!(glob_match("é?.ply", "éa.ply"));
+        assert!(!glob_match("A*", "a"));
+    }
+
+    #[test]
+    fn outputs_and_extensions() {
+        assert_eq!(
+            output_for(Path::new("in/x.y.PLY"), Path::new("out")),
+            Path::new("out/x.y.glb")
+        );
+        assert!(is_scan(Path::new("a.PlY")));
+        assert!(is_scan(Path::new("a.txt")));
+        assert!(!is_scan(Path::new("a.jsonl")));
+        assert!(!is_scan(Path::new("ply")));
+    }
+}
