@@ -195,6 +195,15 @@ fn decompose_peeled(
     let surface = voxel::keep_large_components(&grid, &occ, 0.003);
     let solid = voxel::solid_fill(&grid, &surface, 5);
     let solid = voxel::bridge_gaps(&grid, &solid, 4, 0.003);
+    // One person per scan: a second body of similar size is refused, not ignored.
+    let (_, mut sizes) = voxel::components(&grid, &solid);
+    sizes.sort_unstable_by(|a, b| b.cmp(a));
+    if sizes.len() > 1 && sizes[1] * 2 >= sizes[0] {
+        let n = sizes.iter().filter(|&&s| s * 2 >= sizes[0]).count();
+        return Err(SkeletonError(format!(
+            "found {n} separate bodies of similar size; slicerig rigs one person per scan"
+        )));
+    }
     let solid = voxel::keep_large_components(&grid, &solid, 1.0);
     tick("solid fill");
     // A body whose surface did not close (too sparse, or torn open) fills only a part

@@ -158,6 +158,65 @@ fn bad_inputs_get_one_line_exit_2_and_no_output() {
     }
 }
 
+fn read_xyz(path: &Path) -> Vec<[f32; 3]> {
+    slicerig::io::load(path)
+        .expect("sample")
+        .positions
+        .iter()
+        .map(|p| p.to_array())
+        .collect()
+}
+
+#[test]
+fn unusual_but_valid_inputs_are_rigged_and_two_people_are_refused() {
+    let d = tmpdir("valid");
+    let scan = read_xyz(&samples().join("scan.ply"));
+    // Upside down (a half turn about z): still a person, head down.
+    let flipped: Vec<[f32; 3]> = scan.iter().map(|p| [-p[0], -p[1], p[2]]).collect();
+    write_ply_xyz(&d.join("upside_down.ply"), &flipped);
+    // Millimetres, 1e7 mm from the origin.
+    let far: Vec<[f32; 3]> = scan
+        .iter()
+        .map(|p| [p[0] * 1000.0 + 1e7, p[1] * 1000.0, p[2] * 1000.0 - 1e7])
+        .collect();
+    write_ply_xyz(&d.join("offset.ply"), &far);
+    // A PLY named .obj: the content decides.
+    std::fs::copy(samples().join("scan.ply"), d.join("really_a_ply.obj")).expect("copy");
+    for (file, up) in [
+        ("upside_down.ply", -1.0f32),
+        ("offset.ply", 1.0),
+        ("really_a_ply.obj", 1.0),
+    ] {
+        let out = d.join(format!("{file}.json"));
+        let o = Command::new(bin())
+            .arg("skeleton")
+            .arg(d.join(file))
+            .arg("-o")
+            .arg(&out)
+            .output()
+            .expect("run");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(o.status.success(), "{file}: {err}");
+        assert!(!err.contains("panicked"), "{file}: {err}");
+        let v: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(&out).expect("json")).expect("parse");
+        let dy = v["up"][1].as_f64().unwrap_or(0.0) as f32;
+        assert!(dy * up > 0.95, "{file}: up {}", v["up"]);
+        if file == "offset.ply" {
+            assert_eq!(v["unit"], "mm");
+        }
+    }
+    // Two people side by side.
+    let mut two = scan.clone();
+    two.extend(scan.iter().map(|p| [p[0] + 1.5, p[1], p[2]]));
+    write_ply_xyz(&d.join("two_people.ply"), &two);
+    let out = d.join("two.glb");
+    let (code, err) = rig(&d.join("two_people.ply"), &out, &[]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("one person per scan"), "{err}");
+    assert!(!out.exists());
+}
+
 #[test]
 fn outputs_are_not_overwritten_without_force_and_the_input_never() {
     let d = tmpdir("force");
