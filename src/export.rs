@@ -379,8 +379,10 @@ pub fn write_atomic(path: &Path, bytes: &[u8], force: bool) -> Result<()> {
         Some(p) if !p.as_os_str().is_empty() => p,
         _ => Path::new("."),
     };
+    // A missing output folder is made, as `mkdir -p` would.
     if !folder.is_dir() {
-        return Err(Error::output(path, "its folder does not exist"));
+        fs::create_dir_all(folder)
+            .map_err(|e| Error::output(path, format!("cannot make its folder: {e}")))?;
     }
 
     static SERIAL: AtomicU64 = AtomicU64::new(0);
@@ -1176,9 +1178,11 @@ mod tests {
             .map(|e| e.expect("entry").file_name())
             .collect();
         assert_eq!(names, vec![std::ffi::OsString::from("out.glb")]);
-        // A missing folder is an output error, and leaves nothing.
-        let err = write_glb(&dir.join("missing").join("x.glb"), &first, true)
-            .expect_err("no such folder");
+        // A missing folder is made; a folder that cannot be made (under a file) is an
+        // output error.
+        write_glb(&dir.join("missing").join("x.glb"), &first, false).expect("folder made");
+        assert!(dir.join("missing").join("x.glb").is_file());
+        let err = write_glb(&path.join("x.glb"), &first, true).expect_err("under a file");
         assert!(matches!(err, Error::Output { .. }), "{err}");
         let _ = fs::remove_dir_all(&dir);
     }
