@@ -152,7 +152,17 @@ pub fn rig_file(path: &Path, opts: &RigOptions) -> Result<RigOutput> {
         None => (sk.front - up * sk.front.dot(up)).normalize_or(up.any_orthonormal_vector()),
     };
     let (up, front, height) = body_frame(&pts, &sk, opts.up.map(|_| up), opts.front.map(|_| front));
-    let rig = humanoid::build_rig(&sk.skeleton, up, front, height);
+    let mut rig = humanoid::build_rig(&sk.skeleton, up, front, height);
+    // Joints placed by proportion along a limb's axis can overshoot on a shape that is
+    // barely human; no joint of a person lies outside the scan's bounds.
+    let (lo, hi) = geometry.positions.iter().fold(
+        (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
+        |(a, b), p| (a.min(*p), b.max(*p)),
+    );
+    for j in &mut rig.joints {
+        j.position = j.position.clamp(lo, hi);
+        j.tail = j.tail.clamp(lo, hi);
+    }
     let weights = skin::skin_weights(&geometry, &rig);
     Ok(RigOutput {
         geometry,

@@ -419,8 +419,19 @@ fn check(pts: &[Vec3], tag: &str) -> Result<bool, TestCaseError> {
     Ok(rigged.is_ok())
 }
 
+/// A fixed seed and no regression files: CI runs the same cases every time, so a
+/// failure is a change in the code, not in the dice.
+fn config(cases: u32) -> ProptestConfig {
+    ProptestConfig {
+        cases,
+        rng_seed: proptest::test_runner::RngSeed::Fixed(0x51ce_0001),
+        failure_persistence: None,
+        ..ProptestConfig::default()
+    }
+}
+
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
+    #![proptest_config(config(24))]
 
     #[test]
     fn stick_humans(h in human(), place in placement()) {
@@ -438,7 +449,7 @@ proptest! {
 
 // Boxes and segments take longer per case (more of them go through every retry).
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 16, ..ProptestConfig::default() })]
+    #![proptest_config(config(16))]
 
     #[test]
     fn boxes_never_panic(mut pts in boxes(), place in placement()) {
