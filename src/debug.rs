@@ -17,6 +17,12 @@ pub fn part_colour(p: Part) -> Rgb {
     }
 }
 
+/// At most about 60,000 of the points, evenly strided: enough to show the body.
+fn preview(points: &[Vec3]) -> Vec<Vec3> {
+    let step = (points.len() / 60_000).max(1);
+    points.iter().step_by(step).copied().collect()
+}
+
 /// Writes 01_slices … 03_initial PNGs into `dir`, viewed with the given up and front.
 pub fn write_stages(
     dir: &Path,
@@ -26,8 +32,7 @@ pub fn write_stages(
     front: Vec3,
 ) -> std::io::Result<()> {
     std::fs::create_dir_all(dir)?;
-    let step = (points.len() / 60_000).max(1);
-    let sample: Vec<Vec3> = points.iter().step_by(step).copied().collect();
+    let sample = preview(points);
     let layer_of = |p: Vec3| {
         let l = r.frame.to_local(p);
         r.grid
@@ -113,8 +118,7 @@ pub fn write_skeleton_stages(
     r: &SkeletonResult,
 ) -> std::io::Result<()> {
     write_stages(dir, points, &r.stages, r.up, r.front)?;
-    let step = (points.len() / 60_000).max(1);
-    let sample: Vec<Vec3> = points.iter().step_by(step).copied().collect();
+    let sample = preview(points);
     let (up, front) = (r.up, r.front);
 
     // 4. The optimised skeleton, by part.
@@ -149,15 +153,13 @@ pub fn write_rig(
     naming: &crate::humanoid::Naming,
 ) -> std::io::Result<()> {
     std::fs::create_dir_all(dir)?;
-    let step = (points.len() / 60_000).max(1);
     let mut s = Scene {
         title: "rig".into(),
         ..Default::default()
     };
-    s.points = points
-        .iter()
-        .step_by(step)
-        .map(|p| (*p, [200, 200, 200]))
+    s.points = preview(points)
+        .into_iter()
+        .map(|p| (p, [200, 200, 200]))
         .collect();
     for (i, j) in rig.joints.iter().enumerate() {
         let c = palette(i);

@@ -16,3 +16,19 @@ impl Geometry {
         !self.triangles.is_empty()
     }
 }
+
+/// The point of the segment a–b nearest to `p` (a itself for a zero-length segment).
+pub fn closest_on_segment(p: Vec3, a: Vec3, b: Vec3) -> Vec3 {
+    let ab = b - a;
+    let t = if ab.length_squared() > 0.0 {
+        ((p - a).dot(ab) / ab.length_squared()).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    a + ab * t
+}
+
+/// Distance from `p` to the segment a–b.
+pub fn segment_distance(p: Vec3, a: Vec3, b: Vec3) -> f32 {
+    (closest_on_segment(p, a, b) - p).length()
+}

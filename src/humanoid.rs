@@ -218,6 +218,17 @@ impl Rig {
     }
 }
 
+/// Sets each joint's `parent` to the index of its bone's parent bone in `joints`.
+pub fn link_parents(joints: &mut [Joint]) {
+    let bones: Vec<Bone> = joints.iter().map(|j| j.bone).collect();
+    for j in joints.iter_mut() {
+        j.parent = j
+            .bone
+            .parent()
+            .and_then(|pb| bones.iter().position(|&b| b == pb));
+    }
+}
+
 /// A polyline with arc-length lookups.
 struct Polyline {
     pts: Vec<Vec3>,
@@ -534,14 +545,6 @@ pub fn build_rig(sk: &CurveSkeleton, up: Vec3, front: Vec3, height: f32) -> Rig 
         put(ft, l.end, toes, 0.6);
         put(toe, toes, l.tip, 0.4);
     }
-    // Parents by bone.
-    let order: Vec<Bone> = joints.iter().map(|j| j.bone).collect();
-    for j in joints.iter_mut() {
-        j.parent = j
-            .bone
-            .parent()
-            .and_then(|pb| order.iter().position(|&b| b == pb));
-    }
     // Hierarchy order: parents first (Bone::ALL order).
     let mut sorted: Vec<Joint> = Vec::new();
     for b in Bone::ALL {
@@ -549,13 +552,7 @@ pub fn build_rig(sk: &CurveSkeleton, up: Vec3, front: Vec3, height: f32) -> Rig 
             sorted.push(j.clone());
         }
     }
-    let bones: Vec<Bone> = sorted.iter().map(|j| j.bone).collect();
-    for j in sorted.iter_mut() {
-        j.parent = j
-            .bone
-            .parent()
-            .and_then(|pb| bones.iter().position(|&b| b == pb));
-    }
+    link_parents(&mut sorted);
     Rig {
         joints: sorted,
         up,
@@ -565,22 +562,14 @@ pub fn build_rig(sk: &CurveSkeleton, up: Vec3, front: Vec3, height: f32) -> Rig 
 }
 
 fn closest_on(pl: &Polyline, q: Vec3) -> Option<Vec3> {
-    let mut best: Option<(f32, Vec3)> = None;
-    for w in pl.pts.windows(2) {
-        let (a, b) = (w[0], w[1]);
-        let ab = b - a;
-        let t = if ab.length_squared() > 0.0 {
-            ((q - a).dot(ab) / ab.length_squared()).clamp(0.0, 1.0)
-        } else {
-            0.0
-        };
-        let c = a + ab * t;
-        let d = (c - q).length();
-        if best.is_none_or(|(bd, _)| d < bd) {
-            best = Some((d, c));
-        }
-    }
-    best.map(|b| b.1)
+    pl.pts
+        .windows(2)
+        .map(|w| crate::geometry::closest_on_segment(q, w[0], w[1]))
+        .min_by(|a, b| {
+            (*a - q)
+                .length_squared()
+                .total_cmp(&(*b - q).length_squared())
+        })
 }
 
 #[cfg(test)]

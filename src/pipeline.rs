@@ -155,10 +155,7 @@ pub fn rig_file(path: &Path, opts: &RigOptions) -> Result<RigOutput> {
     let mut rig = humanoid::build_rig(&sk.skeleton, up, front, height);
     // Joints placed by proportion along a limb's axis can overshoot on a shape that is
     // barely human; no joint of a person lies outside the scan's bounds.
-    let (lo, hi) = geometry.positions.iter().fold(
-        (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
-        |(a, b), p| (a.min(*p), b.max(*p)),
-    );
+    let (lo, hi) = crate::normalize::oriented_bounds(&geometry.positions);
     for j in &mut rig.joints {
         j.position = j.position.clamp(lo, hi);
         j.tail = j.tail.clamp(lo, hi);

@@ -52,21 +52,7 @@ use rayon::prelude::*;
 /// Per vertex: up to four (joint index, weight), weights summing to 1.
 pub type Weights = Vec<[(u16, f32); 4]>;
 
-/// Distance from `p` to the segment a–b.
-pub fn segment_distance(p: Vec3, a: Vec3, b: Vec3) -> f32 {
-    (closest_on_segment(p, a, b) - p).length()
-}
-
-/// The point of the segment a–b nearest to `p`.
-fn closest_on_segment(p: Vec3, a: Vec3, b: Vec3) -> Vec3 {
-    let ab = b - a;
-    let t = if ab.length_squared() > 0.0 {
-        ((p - a).dot(ab) / ab.length_squared()).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    a + ab * t
-}
+pub use crate::geometry::{closest_on_segment, segment_distance};
 
 /// Meshes with at most this many (welded) vertices are solved on their vertices.
 pub const DIRECT_LIMIT: usize = 20_000;
@@ -1498,13 +1484,7 @@ mod tests {
             put(ft, v(0.1 * s, 0.08, 0.0), v(0.1 * s, 0.04, 0.13));
             put(to, v(0.1 * s, 0.04, 0.13), v(0.1 * s, 0.04, 0.2));
         }
-        let bones: Vec<Bone> = joints.iter().map(|j| j.bone).collect();
-        for j in joints.iter_mut() {
-            j.parent = j
-                .bone
-                .parent()
-                .and_then(|p| bones.iter().position(|&b| b == p));
-        }
+        crate::humanoid::link_parents(&mut joints);
         let rig = Rig {
             joints,
             up: Vec3::Y,
