@@ -1,6 +1,7 @@
 //! The whole curve-skeleton stage: points in, a named curve skeleton in the input's
 //! frame out. Each step is a module of its own; this file only wires them.
 
+use crate::contact;
 use crate::graph::{self, CurveSkeleton};
 use crate::normalize::{self, BodyFrame, Pca};
 use crate::refine::{self, RefineParams};
@@ -121,11 +122,31 @@ pub fn extract(points: &[Vec3], params: &SkeletonParams) -> Result<SkeletonResul
             Err(e) if first_error.is_none() => return Err(e),
             Err(_) => continue,
         };
+        // When limbs touch, cut the contacts (up to three rounds, each on the body
+        // sliced again) and try once more.
+        let mut cut = cut_contacts(&stages);
         match skeletonize(points, stages, &p) {
             Ok(r) => return Ok(r),
             Err(e) => {
                 first_error.get_or_insert(e);
             }
+        }
+        let Some(solid) = cut.take() else { continue };
+        // skeletonize consumed the stages: rebuild them, then slice the cut solid.
+        let Ok(mut stages) = decompose_peeled(points, &p, peel) else {
+            continue;
+        };
+        let mut solid = Some(solid);
+        // Each round cuts what the previous slicing still shows touching.
+        for _round in 0..3 {
+            let Some(s) = solid.take() else { break };
+            if reslice(&mut stages, s).is_err() {
+                break;
+            }
+            solid = cut_contacts(&stages);
+        }
+        if let Ok(r) = skeletonize(points, stages, &p) {
+            return Ok(r);
         }
     }
     Err(first_error.unwrap_or_else(|| SkeletonError("no skeleton found".into())))
@@ -236,14 +257,15 @@ fn decompose_peeled(
     } else {
         core
     };
-    let root = slice::deepest_cell(&depth)
-        .filter(|&r| solid[r])
-        .ok_or_else(|| SkeletonError("no solid body found".into()))?;
-    let layers = slice::slice(&grid, &solid, root, Slicing::Geodesic, thickness);
-    let (regions, region_of) = regions::grow_regions(&grid, &layers);
-    let root_region = region_of[root] as usize;
-    let leaves = graph::extremities(&regions, root_region, 0.08 * extent, 5);
+    let sliced = slice_solid(&grid, &solid, &depth, thickness, extent)?;
     tick("layers and regions");
+    let Sliced {
+        layers,
+        regions,
+        region_of,
+        root_region,
+        leaves,
+    } = sliced;
     Ok(Stages {
         frame,
         pca,
@@ -258,6 +280,100 @@ fn decompose_peeled(
         leaves,
         timings,
     })
+}
+
+/// Layers, regions and extremities of a solid body.
+struct Sliced {
+    layers: Layers,
+    regions: Vec<Region>,
+    region_of: Vec<u32>,
+    root_region: usize,
+    leaves: Vec<usize>,
+}
+
+/// Slices a solid from its deepest cell (§4.2) and finds the extremities.
+fn slice_solid(
+    grid: &Grid,
+    solid: &[bool],
+    depth: &[f32],
+    thickness: f32,
+    extent: f32,
+) -> Result<Sliced, SkeletonError> {
+    let root = slice::deepest_cell(depth)
+        .filter(|&r| solid[r])
+        .ok_or_else(|| SkeletonError("no solid body found".into()))?;
+    let layers = slice::slice(grid, solid, root, Slicing::Geodesic, thickness);
+    let (regions, region_of) = regions::grow_regions(grid, &layers);
+    let root_region = region_of[root] as usize;
+    let leaves = graph::extremities(&regions, root_region, 0.08 * extent, 5);
+    Ok(Sliced {
+        layers,
+        regions,
+        region_of,
+        root_region,
+        leaves,
+    })
+}
+
+/// Limbs in contact ([`contact`]): the solid with the contacts of every fused branch
+/// cut away, or `None` when no branch looks fused.
+pub fn cut_contacts(stages: &Stages) -> Option<Vec<bool>> {
+    let branches = contact::fused_branches(&stages.regions, &stages.leaves, 0.08 * stages.extent);
+    let mut solid = stages.solid.clone();
+    let mut any = false;
+    for b in &branches {
+        let mut cut = solid.clone();
+        for i in contact::contact_cells(&stages.grid, &stages.regions, b) {
+            cut[i] = false;
+        }
+        // A cut that severs a part (the head at its neck) is not a contact.
+        let kept = voxel::keep_large_components(&stages.grid, &cut, 1.0);
+        let count = |s: &[bool]| s.iter().filter(|&&v| v).count();
+        if count(&kept) as f32 >= 0.995 * count(&cut) as f32 && count(&cut) < count(&solid) {
+            solid = kept;
+            any = true;
+        }
+    }
+    // Then touches between branches that part far below (a forearm over the head).
+    let touch = contact::branch_contacts(
+        &stages.grid,
+        &stages.regions,
+        &stages.region_of,
+        0.1 * stages.extent,
+    );
+    if !touch.is_empty() {
+        let mut cut = solid.clone();
+        for &i in &touch {
+            cut[i] = false;
+        }
+        let kept = voxel::keep_large_components(&stages.grid, &cut, 1.0);
+        let count = |s: &[bool]| s.iter().filter(|&&v| v).count();
+        if count(&kept) as f32 >= 0.995 * count(&cut) as f32 {
+            solid = kept;
+            any = true;
+        }
+    }
+    any.then_some(solid)
+}
+
+/// Slices the stages again from a solid with contacts cut (the depth follows the cut).
+pub fn reslice(stages: &mut Stages, solid: Vec<bool>) -> Result<(), SkeletonError> {
+    let depth = voxel::depth(&stages.grid, &solid);
+    let s = slice_solid(
+        &stages.grid,
+        &solid,
+        &depth,
+        stages.layers.thickness,
+        stages.extent,
+    )?;
+    stages.solid = solid;
+    stages.depth = depth;
+    stages.layers = s.layers;
+    stages.regions = s.regions;
+    stages.region_of = s.region_of;
+    stages.root_region = s.root_region;
+    stages.leaves = s.leaves;
+    Ok(())
 }
 
 /// Topology, connection and refinement (§4.3–4.4), then up, front and units.

@@ -482,3 +482,58 @@ fn most_stick_humans_are_rigged() {
         "only {rigged} of {n} stick humans rigged"
     );
 }
+
+/// A raised arm pressed against the side of the head fuses with it in the solid: the
+/// plain slicing finds no head. The contact is cut (`slicerig::contact`) and the head
+/// comes out as its own extremity.
+#[test]
+fn raised_arm_against_the_head_is_cut_apart() {
+    let cap = |a: [f32; 3], b: [f32; 3], r: f32| Capsule {
+        a: Vec3::from(a),
+        b: Vec3::from(b),
+        r,
+    };
+    let mut parts = vec![
+        cap([0.0, 0.95, 0.0], [0.0, 1.38, 0.0], 0.14),
+        cap([0.0, 1.38, 0.0], [0.0, 1.5, 0.0], 0.05),
+        cap([0.0, 1.58, 0.0], [0.0, 1.62, 0.01], 0.1),
+        // Left arm down.
+        cap([-0.2, 1.4, 0.0], [-0.3, 1.12, 0.0], 0.045),
+        cap([-0.3, 1.12, 0.0], [-0.33, 0.83, 0.05], 0.038),
+        // Right arm raised: the upper arm passes 9 mm from the head at its height, the
+        // forearm 5 mm from the top of the head (the grid is 16 mm): they fuse.
+        cap([0.18, 1.4, 0.0], [0.13, 1.78, 0.0], 0.045),
+        cap([0.13, 1.78, 0.0], [0.1, 2.05, 0.0], 0.038),
+    ];
+    for side in [-1.0f32, 1.0] {
+        let (hip, knee, ankle) = (
+            [side * 0.09, 0.95, 0.0],
+            [side * 0.11, 0.51, 0.02],
+            [side * 0.12, 0.08, 0.0],
+        );
+        parts.push(cap(hip, knee, 0.07));
+        parts.push(cap(knee, ankle, 0.05));
+        parts.push(cap(ankle, [side * 0.12, 0.05, 0.16], 0.04));
+    }
+    let pts = union_surface(&parts, 20_000, &mut Rng(7));
+    let params = SkeletonParams::default();
+    let plain = skeleton::decompose(&pts, &params).expect("decomposes");
+    assert!(
+        skeleton::skeletonize(&pts, plain, &params).is_err(),
+        "the plain slicing already separates head and arm: the test shows nothing"
+    );
+    let r = skeleton::extract(&pts, &params).expect("a skeleton");
+    let sk = &r.skeleton;
+    assert!(
+        sk.is_tree() && sk.end_count() == 5,
+        "{} ends",
+        sk.end_count()
+    );
+    let head_tip = sk.tips[0];
+    assert!(
+        (head_tip - Vec3::new(0.0, 1.72, 0.0)).length() < 0.1,
+        "head tip at {head_tip}"
+    );
+    let raised = sk.tips[1].y.max(sk.tips[2].y);
+    assert!(raised > 1.9, "the raised hand ends at y = {raised}");
+}

@@ -79,15 +79,6 @@ fn rotated_translated_millimetre_copy_gives_the_same_skeleton() {
     assert!((rot.inverse() * b.up).dot(a.up) > 0.999);
 }
 
-/// Inputs whose skeleton is known not to come out whole yet (reported, not hidden):
-/// a raised arm pressed against the head fuses with it in the solid.
-const KNOWN_FAILURES: &[&str] = &[
-    "neutral_one_arm_up_scan.ply",
-    "female_one_arm_up_scan.ply",
-    "heavy_one_arm_up_scan.ply",
-    "female_one_arm_up.obj",
-];
-
 /// The share of nodes inside the mesh every case must reach. The goal is 98 %;
 /// junction lines (shoulders with the arms held forward, the mouth cavity of the
 /// mesh) still fall short of it on most cases, so this guards what holds today and the test prints each share.
@@ -133,7 +124,7 @@ fn every_shared_case_and_input_gives_a_human_skeleton() {
                 "{input:32} {}",
                 if verdict.is_empty() { "ok" } else { &verdict }
             ));
-            if !verdict.is_empty() && !KNOWN_FAILURES.contains(&input.as_str()) {
+            if !verdict.is_empty() {
                 failures.push(format!("{input}: {verdict}"));
             }
         }
