@@ -306,6 +306,9 @@ pub struct SkeletonNode {
 pub struct Chain {
     pub part: Part,
     pub nodes: Vec<usize>,
+    /// Points past the last node, in fingers and toes: too thin to hold a skeleton
+    /// node inside the body, kept so that the limb keeps its length.
+    pub beyond: Vec<Vec3>,
 }
 
 /// The curve skeleton: a tree of nodes, cut into the six chains of a human.
@@ -343,8 +346,13 @@ impl CurveSkeleton {
             &self.legs[1],
         ]
     }
+    /// The chain's course: its nodes, then the points beyond them.
     pub fn chain_points(&self, c: &Chain) -> Vec<Vec3> {
-        c.nodes.iter().map(|&i| self.nodes[i].position).collect()
+        c.nodes
+            .iter()
+            .map(|&i| self.nodes[i].position)
+            .chain(c.beyond.iter().copied())
+            .collect()
     }
     /// Rebuilds the edge list from the chains (consecutive nodes are joined).
     pub fn rebuild_edges(&mut self) {

@@ -52,7 +52,10 @@ pub fn skeleton_json(r: &SkeletonResult, source: &Path) -> serde_json::Value {
     let chains: Vec<serde_json::Value> = sk
         .chains()
         .iter()
-        .map(|c| serde_json::json!({"part": c.part, "nodes": c.nodes}))
+        .map(|c| {
+            let beyond: Vec<[f32; 3]> = c.beyond.iter().map(|q| q.to_array()).collect();
+            serde_json::json!({"part": c.part, "nodes": c.nodes, "beyond": beyond})
+        })
         .collect();
     serde_json::json!({
         "source": source.display().to_string(),

@@ -486,6 +486,21 @@ pub fn build_skeleton(
         }
         let mut line = centre_across(grid, solid, p, r, params.band);
         smooth(&mut line, params.smoothing);
+        // A limb's last points lie in fingers and toes, thinner than two cells: where
+        // no cell deep enough is near, they sit on the surface or between the fingers.
+        // The chain ends before them; the tip (below) still reaches the end.
+        let mut beyond = Vec::new();
+        if k > 0 {
+            let pulled =
+                |q: Vec3| pull_inside(grid, depth, q, (params.band * 1.5).max(grid.size * 4.0));
+            let deep = |q: Vec3| grid.cell_of(q).is_some_and(|c| depth[grid.index(c)] >= 1.5);
+            while line.len() > 3 && line.last().is_some_and(|&q| !deep(pulled(q))) {
+                if let Some(q) = line.pop() {
+                    beyond.push(pulled(q));
+                }
+            }
+            beyond.reverse();
+        }
         for (pp, rr) in line.iter().zip(r) {
             chain.push(nodes.len());
             nodes.push(SkeletonNode {
@@ -497,6 +512,7 @@ pub fn build_skeleton(
         chains.push(Chain {
             part: branches[k].part,
             nodes: chain,
+            beyond,
         });
     }
     let lo = pelvis_end.min(neck_end);
@@ -510,6 +526,7 @@ pub fn build_skeleton(
         it.next().unwrap_or(Chain {
             part: Part::Torso,
             nodes: vec![],
+            beyond: vec![],
         })
     };
     let head = next();
@@ -520,7 +537,12 @@ pub fn build_skeleton(
     // The tips: from the chain's end, the farthest cell of the whole body (peeled
     // cells included) reachable ahead of it, moved half a cell out to the surface.
     let tip = |_: &RegionChain, chain: &Chain| -> Vec3 {
-        let pts: Vec<Vec3> = chain.nodes.iter().map(|&i| nodes[i].position).collect();
+        let pts: Vec<Vec3> = chain
+            .nodes
+            .iter()
+            .map(|&i| nodes[i].position)
+            .chain(chain.beyond.iter().copied())
+            .collect();
         let Some(&end) = pts.last() else {
             return Vec3::ZERO;
         };
@@ -553,6 +575,7 @@ pub fn build_skeleton(
         torso: Chain {
             part: Part::Torso,
             nodes: torso_chain,
+            beyond: vec![],
         },
         head,
         arms: [arm0, arm1],

@@ -415,8 +415,13 @@ pub fn skeletonize(
     tick("connect and refine");
 
     // Up: from the feet to the head. Front: the feet point forward.
-    let pos = |c: &graph::Chain, k: usize| local_sk.nodes[c.nodes[k]].position;
-    let last = |c: &graph::Chain| pos(c, c.nodes.len() - 1);
+    let last = |c: &graph::Chain| {
+        local_sk
+            .chain_points(c)
+            .last()
+            .copied()
+            .unwrap_or(Vec3::ZERO)
+    };
     let feet = (last(&local_sk.legs[0]) + last(&local_sk.legs[1])) * 0.5;
     let up_l = (last(&local_sk.head) - feet).normalize_or(Vec3::Y);
     let heights: Vec<f32> = points
@@ -436,6 +441,13 @@ pub fn skeletonize(
     }
     for t in &mut skeleton.tips {
         *t = frame.to_input(*t);
+    }
+    let [a0, a1] = &mut skeleton.arms;
+    let [l0, l1] = &mut skeleton.legs;
+    for c in [&mut skeleton.head, a0, a1, l0, l1] {
+        for q in &mut c.beyond {
+            *q = frame.to_input(*q);
+        }
     }
     let mut stages = stages;
     stages.timings.extend(timings);
@@ -500,7 +512,7 @@ fn facing(sk: &CurveSkeleton, up: Vec3, height: f32, grid: &Grid, solid: &[bool]
     };
     let mut vote = 0.0f32;
     for leg in &sk.legs {
-        let pts: Vec<Vec3> = leg.nodes.iter().map(|&i| pos(i)).collect();
+        let pts: Vec<Vec3> = sk.chain_points(leg);
         let Some(&tip) = pts.last() else { continue };
         let tip_h = tip.dot(up);
         // The ankle: the last chain point more than 7 % of the height above the tip.
