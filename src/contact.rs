@@ -308,4 +308,61 @@ mod tests {
         // Asking for a tail longer than the raised forearm finds nothing.
         assert!(fused_branches(&regions, &leaves, 0.5).is_empty());
     }
+
+    /// Regions of one cell each along `cells`, chained from `parent`.
+    fn path_regions(
+        grid: &Grid,
+        regions: &mut Vec<Region>,
+        region_of: &mut [u32],
+        parent: usize,
+        cells: &[[i32; 3]],
+    ) {
+        let mut p = parent;
+        for c in cells {
+            let i = grid.index(glam::IVec3::from(*c));
+            regions.push(Region {
+                layer: regions[p].layer + 1,
+                cells: vec![i as u32],
+                centre: grid.centre(glam::IVec3::from(*c)),
+                area: 1.0,
+                min_height: regions[p].min_height + 1.0,
+                entry_cell: i as u32,
+                parent: Some(p),
+            });
+            p = regions.len() - 1;
+            region_of[i] = p as u32;
+        }
+    }
+
+    #[test]
+    fn branches_touching_far_from_where_they_part_are_a_contact() {
+        let grid = Grid::covering(Vec3::ZERO, Vec3::new(12.0, 6.0, 0.0), 1.0);
+        let mut region_of = vec![u32::MAX; grid.len()];
+        let root = [3, 3, 2];
+        let i0 = grid.index(glam::IVec3::from(root));
+        let mut regions = vec![Region {
+            layer: 0,
+            cells: vec![i0 as u32],
+            centre: Vec3::ZERO,
+            area: 1.0,
+            min_height: 0.0,
+            entry_cell: i0 as u32,
+            parent: None,
+        }];
+        region_of[i0] = 0;
+        // One branch runs along y = 3; the other climbs to y = 5 and comes back down
+        // to touch the first at its far end. Where they part, their first cells touch
+        // diagonally too: that is the junction, not a contact.
+        let a: Vec<[i32; 3]> = (4..12).map(|x| [x, 3, 2]).collect();
+        let mut b: Vec<[i32; 3]> = vec![[3, 4, 2], [3, 5, 2]];
+        b.extend((4..10).map(|x| [x, 5, 2]));
+        b.push([10, 4, 2]);
+        path_regions(&grid, &mut regions, &mut region_of, 0, &a);
+        path_regions(&grid, &mut regions, &mut region_of, 0, &b);
+        let cut = branch_contacts(&grid, &regions, &region_of, 3.0);
+        let mut cells: Vec<[i32; 3]> = cut.iter().map(|&i| grid.cell(i).to_array()).collect();
+        cells.sort();
+        // The touching cell of the second branch and the three of the first around it.
+        assert_eq!(cells, vec![[9, 3, 2], [10, 3, 2], [10, 4, 2], [11, 3, 2]]);
+    }
 }

@@ -124,7 +124,10 @@ pub fn extract(points: &[Vec3], params: &SkeletonParams) -> Result<SkeletonResul
         };
         // When limbs touch, cut the contacts (up to three rounds, each on the body
         // sliced again) and try once more.
-        let mut cut = cut_contacts(&stages);
+        // (Naming the extremities is cheap; the contacts are looked for only when it
+        // fails, the usual sign of limbs in contact.)
+        let named = graph::identify(&stages.regions, stages.root_region, &stages.leaves).is_ok();
+        let mut cut = if named { None } else { cut_contacts(&stages) };
         match skeletonize(points, stages, &p) {
             Ok(r) => return Ok(r),
             Err(e) => {
@@ -215,9 +218,9 @@ fn decompose_peeled(
     // foot torn off by a hole in the scan is not a speck: it is bridged back below).
     let surface = voxel::keep_large_components(&grid, &occ, 0.003);
     let solid = voxel::solid_fill(&grid, &surface, 5);
-    let solid = voxel::bridge_gaps(&grid, &solid, 4, 0.003);
+    let (solid, label, component_sizes) = voxel::bridge_gaps_labelled(&grid, &solid, 4, 0.003);
     // One person per scan: a second body of similar size is refused, not ignored.
-    let (_, mut sizes) = voxel::components(&grid, &solid);
+    let mut sizes = component_sizes.clone();
     sizes.sort_unstable_by(|a, b| b.cmp(a));
     if sizes.len() > 1 && sizes[1] * 2 >= sizes[0] {
         let n = sizes.iter().filter(|&&s| s * 2 >= sizes[0]).count();
@@ -225,7 +228,7 @@ fn decompose_peeled(
             "found {n} separate bodies of similar size; slicerig rigs one person per scan"
         )));
     }
-    let solid = voxel::keep_large_components(&grid, &solid, 1.0);
+    let solid = voxel::keep_large_labels(&label, &component_sizes, 1.0);
     tick("solid fill");
     // A body whose surface did not close (too sparse, or torn open) fills only a part
     // of what the points span.

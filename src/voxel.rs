@@ -135,8 +135,13 @@ pub fn components(grid: &Grid, set: &[bool]) -> (Vec<u32>, Vec<usize>) {
 /// Keeps the largest component, and any other at least `keep_fraction` of its size.
 pub fn keep_large_components(grid: &Grid, set: &[bool], keep_fraction: f32) -> Vec<bool> {
     let (label, sizes) = components(grid, set);
+    keep_large_labels(&label, &sizes, keep_fraction)
+}
+
+/// [`keep_large_components`] on components already labelled (see [`components`]).
+pub fn keep_large_labels(label: &[u32], sizes: &[usize], keep_fraction: f32) -> Vec<bool> {
     let Some(&largest) = sizes.iter().max() else {
-        return set.to_vec();
+        return vec![false; label.len()];
     };
     let keep: Vec<bool> = sizes
         .iter()
@@ -152,42 +157,47 @@ pub fn keep_large_components(grid: &Grid, set: &[bool], keep_fraction: f32) -> V
 /// beyond it in at least `min_dirs` of the six axis directions: a scan's holes
 /// (soles, armpits) open one or two directions, not five.
 pub fn solid_fill(grid: &Grid, surface: &[bool], min_dirs: u8) -> Vec<bool> {
+    use rayon::prelude::*;
     let d = grid.dims;
-    let mut hits = vec![0u8; surface.len()];
     let axes = [IVec3::X, IVec3::Y, IVec3::Z];
-    for (a, step) in axes.iter().enumerate() {
-        let len = d[a];
-        // Iterate over every line along axis `a`.
-        let (b, c) = ((a + 1) % 3, (a + 2) % 3);
-        for u in 0..d[b] {
-            for v in 0..d[c] {
-                let mut base = IVec3::ZERO;
-                base[b] = u;
-                base[c] = v;
-                // Forward: a surface cell seen at or before this one.
-                let mut seen = false;
-                for t in 0..len {
-                    let i = grid.index(base + *step * t);
-                    seen |= surface[i];
-                    if seen {
-                        hits[i] += 1;
+    // The three axes sweep independently: one count per axis, in parallel.
+    let per_axis: Vec<Vec<u8>> = (0..3usize)
+        .into_par_iter()
+        .map(|a| {
+            let step = axes[a];
+            let mut hits = vec![0u8; surface.len()];
+            let len = d[a];
+            // Iterate over every line along axis `a`.
+            let (b, c) = ((a + 1) % 3, (a + 2) % 3);
+            for u in 0..d[b] {
+                for v in 0..d[c] {
+                    let mut base = IVec3::ZERO;
+                    base[b] = u;
+                    base[c] = v;
+                    // Forward: a surface cell seen at or before this one.
+                    let mut seen = false;
+                    for t in 0..len {
+                        let i = grid.index(base + step * t);
+                        seen |= surface[i];
+                        if seen {
+                            hits[i] += 1;
+                        }
                     }
-                }
-                seen = false;
-                for t in (0..len).rev() {
-                    let i = grid.index(base + *step * t);
-                    seen |= surface[i];
-                    if seen {
-                        hits[i] += 1;
+                    seen = false;
+                    for t in (0..len).rev() {
+                        let i = grid.index(base + step * t);
+                        seen |= surface[i];
+                        if seen {
+                            hits[i] += 1;
+                        }
                     }
                 }
             }
-        }
-    }
-    surface
-        .iter()
-        .zip(&hits)
-        .map(|(&s, &h)| s || h >= min_dirs)
+            hits
+        })
+        .collect();
+    (0..surface.len())
+        .map(|i| surface[i] || per_axis.iter().map(|h| h[i]).sum::<u8>() >= min_dirs)
         .collect()
 }
 
@@ -196,9 +206,20 @@ pub fn solid_fill(grid: &Grid, surface: &[bool], min_dirs: u8) -> Vec<bool> {
 /// largest through the shortest run of empty cells, if that run is at most `max_gap`
 /// cells long. Returns the joined set; pieces farther away stay apart.
 pub fn bridge_gaps(grid: &Grid, set: &[bool], max_gap: usize, min_fraction: f32) -> Vec<bool> {
+    bridge_gaps_labelled(grid, set, max_gap, min_fraction).0
+}
+
+/// [`bridge_gaps`], also returning the components of the result (as [`components`]):
+/// when nothing was bridged they are the input's, so they are not labelled twice.
+pub fn bridge_gaps_labelled(
+    grid: &Grid,
+    set: &[bool],
+    max_gap: usize,
+    min_fraction: f32,
+) -> (Vec<bool>, Vec<u32>, Vec<usize>) {
     let (label, sizes) = components(grid, set);
     let Some((main, &largest)) = sizes.iter().enumerate().max_by_key(|(_, s)| **s) else {
-        return set.to_vec();
+        return (set.to_vec(), label, sizes);
     };
     let nb = neighbours26();
     let mut out = set.to_vec();
@@ -258,7 +279,12 @@ pub fn bridge_gaps(grid: &Grid, set: &[bool], max_gap: usize, min_fraction: f32)
             }
         }
     }
-    out
+    if out == set {
+        (out, label, sizes)
+    } else {
+        let (label, sizes) = components(grid, &out);
+        (out, label, sizes)
+    }
 }
 
 #[derive(Copy, Clone, PartialEq)]
