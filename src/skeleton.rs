@@ -218,7 +218,8 @@ fn decompose_peeled(
     // foot torn off by a hole in the scan is not a speck: it is bridged back below).
     let surface = voxel::keep_large_components(&grid, &occ, 0.003);
     let solid = voxel::solid_fill(&grid, &surface, 5);
-    let (solid, label, component_sizes) = voxel::bridge_gaps_labelled(&grid, &solid, 4, 0.003);
+    // The bridged body is rebuilt from its labels below, keeping the largest part.
+    let (_, label, component_sizes) = voxel::bridge_gaps_labelled(&grid, &solid, 4, 0.003);
     // One person per scan: a second body of similar size is refused, not ignored.
     let mut sizes = component_sizes.clone();
     sizes.sort_unstable_by(|a, b| b.cmp(a));
