@@ -290,6 +290,38 @@ fn smooth(points: &mut [Vec3], passes: usize) {
     }
 }
 
+/// The neck: the narrowest cross-section, across the line from the pelvis to the
+/// skull's centre, between the shoulders and the skull. `first` is where the head
+/// branch was first clean (the narrowest geodesic layer, which cuts the neck
+/// obliquely and often lies at the mouth); the search runs from well below it.
+fn find_neck(
+    grid: &Grid,
+    solid: &[bool],
+    pelvis: Vec3,
+    first: Vec3,
+    skull: Vec3,
+    head_radius: f32,
+    band: f32,
+) -> Vec3 {
+    let axis = (skull - pelvis).normalize_or(Vec3::Y);
+    let s_first = (first - pelvis).dot(axis);
+    let s_skull = (skull - pelvis).dot(axis);
+    let span = (s_skull - s_first).max(band);
+    let (lo, hi) = (s_first - span, s_skull - 0.5 * head_radius);
+    let step = (grid.size).max(band * 0.5);
+    let mut best: Option<(usize, Vec3)> = None;
+    let mut s = lo;
+    while s <= hi {
+        let q = pelvis + axis * s;
+        let cells = section_cells(grid, solid, q, axis, grid.size * 1.5, head_radius * 1.5);
+        if !cells.is_empty() && best.as_ref().is_none_or(|b| cells.len() < b.0) {
+            best = Some((cells.len(), l1_median(&cells)));
+        }
+        s += step;
+    }
+    best.map(|b| b.1).unwrap_or(first)
+}
+
 /// Builds the optimised curve skeleton from the named region chains.
 pub fn build_skeleton(
     regions: &[Region],
@@ -349,7 +381,29 @@ pub fn build_skeleton(
     // region where the legs part, moved up a layer) to the neck (the head branch's
     // first clean point), each centred in the torso's cross-section (Table 2).
     let pelvis = regions[topo.torso.regions[0]].centre;
-    let neck = branch_pts[0].0.first().copied().unwrap_or(pelvis + Vec3::Y);
+    // The skull's centre: the deepest cell of the head.
+    let skull = topo
+        .head
+        .regions
+        .iter()
+        .flat_map(|&r| regions[r].cells.iter().copied())
+        .max_by(|&a, &b| depth[a as usize].total_cmp(&depth[b as usize]))
+        .map(|c| {
+            (
+                grid.centre(grid.cell(c as usize)),
+                depth[c as usize] * grid.size,
+            )
+        });
+    let first = branch_pts[0].0.first().copied().unwrap_or(pelvis + Vec3::Y);
+    let neck = match skull {
+        Some((centre, radius)) => {
+            find_neck(grid, solid, pelvis, first, centre, radius, params.band)
+        }
+        None => first,
+    };
+    if let Some(p) = branch_pts[0].0.first_mut() {
+        *p = neck;
+    }
     let axis = neck - pelvis;
     let dir = axis.normalize_or(Vec3::Y);
     let mut torso_radii: Vec<f32> = topo
@@ -412,11 +466,31 @@ pub fn build_skeleton(
         })
         .collect();
     let torso_nodes: Vec<usize> = (0..nodes.len()).collect();
-    // The head starts where the torso line ends.
+    // The head starts where the torso line ends. The head is rigid: from the neck the
+    // line runs straight to the skull's centre (the deepest cell of the head), not
+    // through the centres of the cross-sections below it, which the jaw and a filled
+    // mouth pull forward.
+    let mut skull_at = None;
     if let Some((hp, hr)) = branch_pts.first_mut() {
         if !hp.is_empty() {
             hp.remove(0);
             hr.remove(0);
+        }
+        if let Some((skull, _)) = skull {
+            let nearest = hp
+                .iter()
+                .enumerate()
+                .min_by(|a, b| (*a.1 - skull).length().total_cmp(&(*b.1 - skull).length()))
+                .map(|(i, _)| i);
+            if let Some(j) = nearest {
+                // Keep the points beyond the skull's centre, with it as the first.
+                let r0 = hr[j];
+                hp.drain(..=j);
+                hr.drain(..=j);
+                hp.insert(0, skull);
+                hr.insert(0, r0);
+                skull_at = Some(skull);
+            }
         }
     }
 
@@ -474,8 +548,12 @@ pub fn build_skeleton(
             for i in 1..=m {
                 let t = i as f32 / (m + 1) as f32;
                 let qi = start_p + dir * t;
-                let c = section_centre(grid, solid, qi, dir, params.band, rad.max(params.band))
-                    .unwrap_or(qi);
+                let c = if k == 0 && skull_at.is_some() {
+                    qi
+                } else {
+                    section_centre(grid, solid, qi, dir, params.band, rad.max(params.band))
+                        .unwrap_or(qi)
+                };
                 chain.push(nodes.len());
                 nodes.push(SkeletonNode {
                     position: c,
