@@ -381,19 +381,23 @@ pub fn build_skeleton(
     // region where the legs part, moved up a layer) to the neck (the head branch's
     // first clean point), each centred in the torso's cross-section (Table 2).
     let pelvis = regions[topo.torso.regions[0]].centre;
-    // The skull's centre: the deepest cell of the head.
-    let skull = topo
-        .head
-        .regions
-        .iter()
-        .flat_map(|&r| regions[r].cells.iter().copied())
-        .max_by(|&a, &b| depth[a as usize].total_cmp(&depth[b as usize]))
-        .map(|c| {
-            (
-                grid.centre(grid.cell(c as usize)),
-                depth[c as usize] * grid.size,
-            )
+    // The skull's centre: the centroid of the head's thick core (cells at least 60 %
+    // as deep as its deepest), which holds the cranium and the jaw but not the neck.
+    // (The deepest cell alone is one of many near-ties, as often in the jaw as in the
+    // cranium.)
+    let head_cells = || {
+        topo.head
+            .regions
+            .iter()
+            .flat_map(|&r| regions[r].cells.iter().map(|&c| c as usize))
+    };
+    let deepest = head_cells().map(|c| depth[c]).fold(0.0f32, f32::max);
+    let (sum, n) = head_cells()
+        .filter(|&c| depth[c] >= 0.6 * deepest)
+        .fold((Vec3::ZERO, 0usize), |(s, n), c| {
+            (s + grid.centre(grid.cell(c)), n + 1)
         });
+    let skull = (n > 0).then(|| (sum / n as f32, deepest * grid.size));
     let first = branch_pts[0].0.first().copied().unwrap_or(pelvis + Vec3::Y);
     let neck = match skull {
         Some((centre, radius)) => {
