@@ -547,11 +547,21 @@ pub fn build_skeleton(
         // connection point, each moved to its cross-section's centre (Table 2).
         if let Some(&q) = p.first() {
             let m = params.interpolation_points;
-            let dir = q - start_p;
             let rad = r.first().copied().unwrap_or(params.band) * 2.0;
+            // An arm's joining line leaves the arm along the arm's own axis (a curve,
+            // not a chord): an arm held forward is joined through its shoulder, not
+            // across the hollow in front of the armpit.
+            let control = match p.get(3).or(p.last()) {
+                Some(&far) if (1..=2).contains(&k) && far != q => {
+                    q + (q - far).normalize_or_zero() * 0.5 * (q - start_p).length()
+                }
+                _ => start_p.lerp(q, 0.5),
+            };
             for i in 1..=m {
                 let t = i as f32 / (m + 1) as f32;
-                let qi = start_p + dir * t;
+                let u = 1.0 - t;
+                let qi = start_p * (u * u) + control * (2.0 * u * t) + q * (t * t);
+                let dir = (control - start_p) * u + (q - control) * t;
                 let c = if k == 0 && skull_at.is_some() {
                     qi
                 } else {
