@@ -9,6 +9,7 @@
 //! touch are the contact, and cutting them from the solid lets the body be sliced again
 //! into a tree with the head apart.
 
+use crate::graph::path_to_root;
 use crate::regions::Region;
 use crate::voxel::{neighbours26, Grid};
 use glam::Vec3;
@@ -158,18 +159,6 @@ pub fn contact_cells(grid: &Grid, regions: &[Region], branch: &FusedBranch) -> V
     }
     cut.sort_unstable();
     cut
-}
-
-fn path_to_root(regions: &[Region], mut r: usize) -> Vec<usize> {
-    let mut p = vec![r];
-    while let Some(q) = regions[r].parent {
-        p.push(q);
-        r = q;
-        if p.len() > regions.len() {
-            break;
-        }
-    }
-    p
 }
 
 fn median(v: &[f32]) -> f32 {

@@ -42,7 +42,8 @@ pub struct Topology {
 #[derive(Debug, Clone)]
 pub struct NotHuman(pub String);
 
-fn path_to_root(regions: &[Region], mut r: usize) -> Vec<usize> {
+/// The region indices from `r` up to the tree's root (r first).
+pub fn path_to_root(regions: &[Region], mut r: usize) -> Vec<usize> {
     let mut p = vec![r];
     while let Some(q) = regions[r].parent {
         p.push(q);
