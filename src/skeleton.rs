@@ -128,6 +128,11 @@ pub fn extract(points: &[Vec3], params: &SkeletonParams) -> Result<SkeletonResul
         // fails, the usual sign of limbs in contact.)
         let named = graph::identify(&stages.regions, stages.root_region, &stages.leaves).is_ok();
         let mut cut = if named { None } else { cut_contacts(&stages) };
+        let kept: Vec<Vec3> = stages
+            .leaves
+            .iter()
+            .map(|&l| stages.regions[l].centre)
+            .collect();
         match skeletonize(points, stages, &p) {
             Ok(r) => return Ok(r),
             Err(e) => {
@@ -147,6 +152,18 @@ pub fn extract(points: &[Vec3], params: &SkeletonParams) -> Result<SkeletonResul
                 break;
             }
             solid = cut_contacts(&stages);
+        }
+        // A cut separates what touched; it must not lose an extremity that was there
+        // before (a cut through an arm can leave a stub that outranks the head).
+        let near = 0.06 * stages.extent;
+        let all_kept = kept.iter().all(|k| {
+            stages
+                .leaves
+                .iter()
+                .any(|&l| (stages.regions[l].centre - *k).length() <= near)
+        });
+        if !all_kept {
+            continue;
         }
         if let Ok(r) = skeletonize(points, stages, &p) {
             return Ok(r);
