@@ -236,7 +236,10 @@ fn decompose_peeled(
     let surface = voxel::keep_large_components(&grid, &occ, 0.003);
     let solid = voxel::solid_fill(&grid, &surface, 5);
     // The bridged body is rebuilt from its labels below, keeping the largest part.
-    let (_, label, component_sizes) = voxel::bridge_gaps_labelled(&grid, &solid, 4, 0.003);
+    // Pieces torn off by a hole or a missing band (a hand below a belly band) are joined
+    // back across gaps of up to 5.5 % of the extent (7 cells at the default grid).
+    let max_gap = (0.055 * extent / grid.size).ceil() as usize;
+    let (_, label, component_sizes) = voxel::bridge_gaps_labelled(&grid, &solid, max_gap, 0.003);
     // One person per scan: a second body of similar size is refused, not ignored.
     let mut sizes = component_sizes.clone();
     sizes.sort_unstable_by(|a, b| b.cmp(a));

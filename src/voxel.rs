@@ -226,9 +226,11 @@ pub fn bridge_gaps_labelled(
     // The cells of each component, gathered in one pass.
     let mut cells: Vec<Vec<usize>> = vec![Vec::new(); sizes.len()];
     for (i, &l) in label.iter().enumerate() {
+        // A piece a quarter of the body's size or more is another body, not a part.
         if l != u32::MAX
             && l as usize != main
             && sizes[l as usize] as f32 >= min_fraction * largest as f32
+            && (sizes[l as usize] as f32) < 0.25 * largest as f32
         {
             cells[l as usize].push(i);
         }
@@ -411,22 +413,29 @@ mod tests {
         let grid = Grid {
             origin: Vec3::ZERO,
             size: 1.0,
-            dims: IVec3::new(30, 3, 1),
+            dims: IVec3::new(50, 3, 1),
         };
         let mut set = vec![false; grid.len()];
-        for x in 0..10 {
+        for x in 0..20 {
             set[grid.index(IVec3::new(x, 1, 0))] = true; // the body
         }
-        for x in 13..16 {
+        for x in 23..26 {
             set[grid.index(IVec3::new(x, 1, 0))] = true; // a piece 3 cells away
         }
-        for x in 26..29 {
+        for x in 36..39 {
             set[grid.index(IVec3::new(x, 1, 0))] = true; // a piece 10 cells away
         }
         let joined = bridge_gaps(&grid, &set, 4, 0.1);
         let (_, sizes) = components(&grid, &joined);
         assert_eq!(sizes.len(), 2, "{sizes:?}");
-        assert!(sizes.contains(&(10 + 3 + 3)), "{sizes:?}");
+        assert!(sizes.contains(&(20 + 3 + 3)), "{sizes:?}");
+        // A piece half the body's size 3 cells away is another body: not joined.
+        let mut two = vec![false; grid.len()];
+        for x in (0..20).chain(23..33) {
+            two[grid.index(IVec3::new(x, 1, 0))] = true;
+        }
+        let (_, sizes) = components(&grid, &bridge_gaps(&grid, &two, 4, 0.1));
+        assert_eq!(sizes.len(), 2, "{sizes:?}");
     }
 
     #[test]
