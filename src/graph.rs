@@ -40,7 +40,28 @@ pub struct Topology {
 
 /// Why a shape is not a human: too few limbs, or none at all.
 #[derive(Debug, Clone)]
-pub struct NotHuman(pub String);
+pub struct NotHuman {
+    pub message: String,
+    /// The shape itself is not a human's (limbs that wander, no thighs, no head), as
+    /// opposed to limbs that may only be fused by contact: finer grids and contact
+    /// cuts are not worth trying.
+    pub shapeless: bool,
+}
+
+impl NotHuman {
+    fn fused(message: String) -> NotHuman {
+        NotHuman {
+            message,
+            shapeless: false,
+        }
+    }
+    fn shapeless(message: String) -> NotHuman {
+        NotHuman {
+            message,
+            shapeless: true,
+        }
+    }
+}
 
 /// The region indices from `r` up to the tree's root (r first).
 pub fn path_to_root(regions: &[Region], mut r: usize) -> Vec<usize> {
@@ -161,7 +182,7 @@ fn tree_path(regions: &[Region], a: usize, b: usize) -> Vec<usize> {
 /// Names the five extremities and cuts the tree into torso, head, arm and leg chains.
 pub fn identify(regions: &[Region], root: usize, leaves: &[usize]) -> Result<Topology, NotHuman> {
     if leaves.len() < 5 {
-        return Err(NotHuman(format!(
+        return Err(NotHuman::fused(format!(
             "found {} extremities, a human has five (head, two hands, two feet)",
             leaves.len()
         )));
@@ -171,16 +192,22 @@ pub fn identify(regions: &[Region], root: usize, leaves: &[usize]) -> Result<Top
     // wider than the arms, legs are wider than arms).
     let mut order: Vec<usize> = leaves.to_vec();
     order.sort_by(|a, b| regions[*a].min_height.total_cmp(&regions[*b].min_height));
-    let mut first_error = None;
+    let mut first_error: Option<NotHuman> = None;
+    let mut all_shapeless = true;
     for &head in &order {
         match name_with_head(regions, root, leaves, head) {
             Ok(t) => return Ok(t),
             Err(e) => {
+                all_shapeless &= e.shapeless;
                 first_error.get_or_insert(e);
             }
         }
     }
-    Err(first_error.unwrap_or_else(|| NotHuman("no extremity can be the head".into())))
+    let mut e =
+        first_error.unwrap_or_else(|| NotHuman::fused("no extremity can be the head".into()));
+    // Shapeless only when no naming at all failed for a reason that contact explains.
+    e.shapeless = all_shapeless;
+    Err(e)
 }
 
 /// Names the extremities given which is the head; checks the result.
@@ -253,7 +280,7 @@ pub fn check_limbs(regions: &[Region], topo: &Topology) -> Result<(), NotHuman> 
     let leg = 0.5 * (median_radius(&topo.legs[0]) + median_radius(&topo.legs[1]));
     let head = median_radius(&topo.head);
     if head < arm || leg < arm {
-        return Err(NotHuman(format!(
+        return Err(NotHuman::fused(format!(
             "no human limb structure: the extremities' widths (head {head:.3}, arms {arm:.3}, legs {leg:.3}) do not fit a human's"
         )));
     }
@@ -264,10 +291,36 @@ pub fn check_limbs(regions: &[Region], topo: &Topology) -> Result<(), NotHuman> 
         * (chain_length(regions, &topo.legs[0].regions)
             + chain_length(regions, &topo.legs[1].regions));
     if torso_len < 0.2 * leg_len {
-        return Err(NotHuman(format!(
+        return Err(NotHuman::shapeless(format!(
             "no human limb structure: no torso between the legs and the arms (it is {:.0} % of a leg's length)",
             100.0 * torso_len / leg_len.max(f32::MIN_POSITIVE)
         )));
+    }
+    // Thighs and a head are far wider than the corners of a box: legs at least 30 %
+    // of the torso's width, the head 15 % (humans: 37 % and 25 % at the least, on the
+    // dev scans torn, turned or whole; a filled cube: 27 % and 8 %).
+    if leg < 0.3 * torso || head < 0.15 * torso {
+        return Err(NotHuman::shapeless(format!(
+            "no human limb structure: the legs are {:.0} % and the head {:.0} % as wide as the torso",
+            100.0 * leg / torso.max(f32::MIN_POSITIVE),
+            100.0 * head / torso.max(f32::MIN_POSITIVE)
+        )));
+    }
+    // A limb is a tube that runs from its junction to its end: its chain at most 2.5
+    // times as long as the straight line (a fully bent elbow gives 1.4; the chains of
+    // a shapeless cloud wander).
+    for c in topo.arms.iter().chain(&topo.legs) {
+        let (Some(&a), Some(&b)) = (c.regions.first(), c.regions.last()) else {
+            continue;
+        };
+        let straight = (regions[a].centre - regions[b].centre).length();
+        let len = chain_length(regions, &c.regions);
+        if len > 2.5 * straight {
+            return Err(NotHuman::shapeless(format!(
+                "no human limb structure: a limb wanders ({:.1} times longer than from its start to its end)",
+                len / straight.max(f32::MIN_POSITIVE)
+            )));
+        }
     }
     for (what, c) in [
         ("arm", &topo.arms[0]),
@@ -278,7 +331,7 @@ pub fn check_limbs(regions: &[Region], topo: &Topology) -> Result<(), NotHuman> 
         let len = chain_length(regions, &c.regions);
         let rad = median_radius(c);
         if len < 3.0 * rad || rad > 1.2 * torso {
-            return Err(NotHuman(format!(
+            return Err(NotHuman::shapeless(format!(
                 "no human limb structure: an {what} is {:.0} % as wide as the torso and {:.1} times as long as it is wide",
                 100.0 * rad / torso.max(f32::MIN_POSITIVE),
                 len / rad.max(f32::MIN_POSITIVE)

@@ -126,8 +126,19 @@ pub fn extract(points: &[Vec3], params: &SkeletonParams) -> Result<SkeletonResul
         // sliced again) and try once more.
         // (Naming the extremities is cheap; the contacts are looked for only when it
         // fails, the usual sign of limbs in contact.)
-        let named = graph::identify(&stages.regions, stages.root_region, &stages.leaves).is_ok();
-        let mut cut = if named { None } else { cut_contacts(&stages) };
+        let naming = graph::identify(&stages.regions, stages.root_region, &stages.leaves);
+        // A shape that is not a human's at the first try (wandering limbs, no thighs)
+        // is refused at once: finer grids and cuts only part limbs that touch.
+        if let Err(e) = &naming {
+            if e.shapeless && first_error.is_none() {
+                return Err(SkeletonError(e.message.clone()));
+            }
+        }
+        let mut cut = if naming.is_ok() {
+            None
+        } else {
+            cut_contacts(&stages)
+        };
         let kept: Vec<Vec3> = stages
             .leaves
             .iter()
@@ -424,7 +435,8 @@ pub fn skeletonize(
         timings.push((what, clock.elapsed().as_secs_f64()));
         clock = std::time::Instant::now();
     };
-    let topo = graph::identify(regions, *root_region, leaves).map_err(|e| SkeletonError(e.0))?;
+    let topo =
+        graph::identify(regions, *root_region, leaves).map_err(|e| SkeletonError(e.message))?;
     tick("labels (identify)");
     let rp = RefineParams {
         search_distance: thickness,

@@ -972,10 +972,11 @@ fn knn_edges(pos: &[Vec3], max_len: f32) -> Vec<(u32, u32)> {
     let pts: Vec<[f32; 3]> = pos.iter().map(|p| p.to_array()).collect();
     let tree: ImmutableKdTree<f32, 3> = ImmutableKdTree::new_from_slice(&pts);
     let max2 = max_len * max_len;
+    let k = std::num::NonZeroUsize::MIN.saturating_add(KNN);
     pts.par_iter()
         .enumerate()
         .flat_map_iter(|(i, q)| {
-            tree.nearest_n::<SquaredEuclidean>(q, KNN + 1)
+            tree.nearest_n::<SquaredEuclidean>(q, k)
                 .into_iter()
                 .filter(move |nb| nb.item as usize != i && nb.distance <= max2)
                 .map(move |nb| (i as u32, nb.item as u32))
@@ -1416,6 +1417,36 @@ mod tests {
             g.triangles
                 .push([cb, at(rings - 1, s), at(rings - 1, s + 1)]);
         }
+    }
+
+    #[test]
+    fn knn_links_points_that_share_coordinates() {
+        // The faces of a cube on a 0.01 lattice: thousands of points share each
+        // coordinate value (kiddo 4's k-d tree panicked on such clouds).
+        let mut pos = Vec::new();
+        for a in 0..=40 {
+            for b in 0..=40 {
+                let (u, w) = (a as f32 * 0.025, b as f32 * 0.025);
+                for p in [
+                    Vec3::new(0.0, u, w),
+                    Vec3::new(1.0, u, w),
+                    Vec3::new(u, 0.0, w),
+                    Vec3::new(u, 1.0, w),
+                    Vec3::new(u, w, 0.0),
+                    Vec3::new(u, w, 1.0),
+                ] {
+                    pos.push(p);
+                }
+            }
+        }
+        let edges = knn_edges(&pos, 0.05);
+        // Every point has neighbours, all within the limit.
+        let mut linked = vec![false; pos.len()];
+        for &(i, j) in &edges {
+            assert!((pos[i as usize] - pos[j as usize]).length() <= 0.05 + 1e-6);
+            linked[i as usize] = true;
+        }
+        assert!(linked.iter().all(|&l| l));
     }
 
     /// A T-posed stick person of tubes, 1.8 tall, left along +x, facing +z, and its rig.

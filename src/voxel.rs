@@ -235,50 +235,55 @@ pub fn bridge_gaps_labelled(
             cells[l as usize].push(i);
         }
     }
+    if cells.iter().all(|c| c.is_empty()) {
+        return (out, label, sizes);
+    }
+    // One breadth-first search out of the body through empty cells, up to `max_gap`
+    // steps: each empty cell's step count and the cell it was reached from.
+    let mut steps = vec![u32::MAX; set.len()];
+    let mut from = vec![u32::MAX; set.len()];
+    let mut frontier: Vec<usize> = (0..set.len())
+        .filter(|&i| label[i] == main as u32)
+        .collect();
+    for step in 1..=max_gap as u32 {
+        let mut next = Vec::new();
+        for &i in &frontier {
+            let c = grid.cell(i);
+            for (d, _) in nb.iter() {
+                let m = c + *d;
+                if !grid.contains(m) {
+                    continue;
+                }
+                let j = grid.index(m);
+                if !set[j] && steps[j] == u32::MAX {
+                    steps[j] = step;
+                    from[j] = i as u32;
+                    next.push(j);
+                }
+            }
+        }
+        frontier = next;
+    }
+    // Each piece is joined by the shortest of those runs that it touches.
     for piece in cells.iter().filter(|c| !c.is_empty()) {
-        // Breadth-first from the piece through empty cells, up to max_gap steps.
-        let mut from: std::collections::HashMap<usize, usize> =
-            piece.iter().map(|&i| (i, usize::MAX)).collect();
-        let mut frontier = piece.clone();
-        let mut hit = None;
-        'grow: for _ in 0..=max_gap {
-            let mut next = Vec::new();
-            for &i in &frontier {
-                let c = grid.cell(i);
-                for (d, _) in nb.iter() {
-                    let m = c + *d;
-                    if !grid.contains(m) {
-                        continue;
-                    }
+        let mut best: Option<(u32, usize)> = None;
+        for &i in piece {
+            let c = grid.cell(i);
+            for (d, _) in nb.iter() {
+                let m = c + *d;
+                if grid.contains(m) {
                     let j = grid.index(m);
-                    if from.contains_key(&j) {
-                        continue;
-                    }
-                    if label[j] == main as u32 {
-                        hit = Some(i);
-                        break 'grow;
-                    }
-                    if !set[j] {
-                        from.insert(j, i);
-                        next.push(j);
+                    if steps[j] != u32::MAX && best.is_none_or(|(s, _)| steps[j] < s) {
+                        best = Some((steps[j], j));
                     }
                 }
             }
-            frontier = next;
         }
-        // Walk back from the cell that touched the body, filling the bridge.
-        let mut k = hit;
-        while let Some(i) = k {
-            if i == usize::MAX || set[i] {
-                break;
-            }
-            out[i] = true;
-            k = from.get(&i).copied();
-        }
-        if hit.is_some() {
-            for &i in piece {
-                out[i] = true;
-            }
+        let Some((_, mut k)) = best else { continue };
+        // Walk back to the body, filling the bridge.
+        while !set[k] {
+            out[k] = true;
+            k = from[k] as usize;
         }
     }
     if out == set {

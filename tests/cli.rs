@@ -116,6 +116,20 @@ fn bad_inputs_get_one_line_exit_2_and_no_output() {
         .map(|p| [p[0] * 3e38, p[1] * 3e38, p[2] * 3e38])
         .collect();
     write_ply_xyz(&d.join("huge.ply"), &huge);
+    // A cube filled with random points, and a cube's faces: thousands of points share
+    // each face's coordinate (that made the k-d tree of kiddo 4 panic in the weights).
+    let cube: Vec<[f32; 3]> = (0..20_000)
+        .map(|_| [lcg(&mut s), lcg(&mut s), lcg(&mut s)])
+        .collect();
+    let faces: Vec<[f32; 3]> = (0..20_000)
+        .map(|i| {
+            let mut p = [lcg(&mut s), lcg(&mut s), lcg(&mut s)];
+            p[i % 3] = if lcg(&mut s) < 0.5 { 0.0 } else { 1.0 };
+            p
+        })
+        .collect();
+    write_ply_xyz(&d.join("cube.ply"), &cube);
+    write_ply_xyz(&d.join("cube_faces.ply"), &faces);
     let cases = [
         ("missing.ply", "not found"),
         ("empty.ply", "empty"),
@@ -132,6 +146,8 @@ fn bad_inputs_get_one_line_exit_2_and_no_output() {
         ("box.ply", ""),
         ("hang.ply", "plane"),
         ("huge.ply", "too large"),
+        ("cube.ply", "human"),
+        ("cube_faces.ply", ""),
     ];
     for (file, needle) in cases {
         let input = d.join(file);
