@@ -485,14 +485,19 @@ fn inspect_cmd(input: &Path, json: bool, params: &ParamArgs) -> Result<()> {
         "triangles": g.triangles.len(),
         "bounds": {"min": lo.to_array(), "max": hi.to_array(), "size": (hi - lo).to_array()},
     });
-    let found = pipeline::skeleton_of(input, &g, &params.params()).map(|(pts, sk)| {
-        // As `rig` does with no --up/--front: the skeleton's guess, refined on a first rig.
-        let (up, front, stature) = pipeline::body_frame(&pts, &sk, None, None);
-        let rig = slicerig::humanoid::build_rig(&sk.skeleton, up, front, stature);
-        (sk, rig, up, front, stature)
-    });
+    // As `rig` does with no --up/--front, weights aside.
+    let opts = pipeline::RigOptions {
+        params: params.params(),
+        naming: slicerig::humanoid::Naming::Vrm,
+        frame: pipeline::OutFrame::Input,
+        up: None,
+        front: None,
+    };
+    let found = pipeline::rig_of(input, &g, &opts);
     match &found {
-        Ok((sk, rig, up, front, stature)) => {
+        Ok(r) => {
+            let (sk, rig, stature) = (&r.skeleton, &r.rig, r.stature);
+            let (up, front) = (&rig.up, &rig.front);
             let chains = &sk.skeleton;
             let n = |c: &slicerig::graph::Chain| c.nodes.len();
             let obj = v
@@ -546,7 +551,9 @@ fn inspect_cmd(input: &Path, json: bool, params: &ParamArgs) -> Result<()> {
         }
         println!("bounds      min {} max {}", f(lo), f(hi));
         println!("size        {}", f(hi - lo));
-        if let Ok((sk, _rig, up, front, stature)) = &found {
+        if let Ok(r) = &found {
+            let (sk, stature) = (&r.skeleton, &r.stature);
+            let (up, front) = (&r.rig.up, &r.rig.front);
             let c = &sk.skeleton;
             println!(
                 "unit        {} (guessed from the height; 1 unit = {} m)",

@@ -145,17 +145,27 @@ pub fn body_frame(
     (u, f, h)
 }
 
-/// Loads, extracts the skeleton, builds the rig and the weights, all in the input frame.
-pub fn rig_file(path: &Path, opts: &RigOptions) -> Result<RigOutput> {
-    let geometry = io::load(path)?;
-    let (pts, sk) = skeleton_of(path, &geometry, &opts.params)?;
+/// A scan's rig before the weights: the points it was sliced from, its skeleton, the
+/// refined standing height and the rig, all in the input frame.
+pub struct Rigged {
+    pub slicing_points: Vec<Vec3>,
+    pub skeleton: SkeletonResult,
+    pub stature: f32,
+    pub rig: Rig,
+}
+
+/// Extracts the skeleton of a loaded scan and builds its rig (no weights); `--up` and
+/// `--front` from `opts`. Errors name the file.
+pub fn rig_of(path: &Path, geometry: &Geometry, opts: &RigOptions) -> Result<Rigged> {
+    let (pts, sk) = skeleton_of(path, geometry, &opts.params)?;
     let up = opts.up.map(|u| u.normalize()).unwrap_or(sk.up);
     let front = match opts.front {
         Some(f) => (f - up * f.dot(up)).normalize_or(sk.front),
         None => (sk.front - up * sk.front.dot(up)).normalize_or(up.any_orthonormal_vector()),
     };
-    let (up, front, height) = body_frame(&pts, &sk, opts.up.map(|_| up), opts.front.map(|_| front));
-    let mut rig = humanoid::build_rig(&sk.skeleton, up, front, height);
+    let (up, front, stature) =
+        body_frame(&pts, &sk, opts.up.map(|_| up), opts.front.map(|_| front));
+    let mut rig = humanoid::build_rig(&sk.skeleton, up, front, stature);
     // Joints placed by proportion along a limb's axis can overshoot on a shape that is
     // barely human; no joint of a person lies outside the scan's bounds.
     let (lo, hi) = crate::normalize::oriented_bounds(&geometry.positions);
@@ -163,12 +173,24 @@ pub fn rig_file(path: &Path, opts: &RigOptions) -> Result<RigOutput> {
         j.position = j.position.clamp(lo, hi);
         j.tail = j.tail.clamp(lo, hi);
     }
-    let weights = skin::skin_weights(&geometry, &rig);
-    Ok(RigOutput {
-        geometry,
+    Ok(Rigged {
         slicing_points: pts,
         skeleton: sk,
+        stature,
         rig,
+    })
+}
+
+/// Loads, extracts the skeleton, builds the rig and the weights, all in the input frame.
+pub fn rig_file(path: &Path, opts: &RigOptions) -> Result<RigOutput> {
+    let geometry = io::load(path)?;
+    let r = rig_of(path, &geometry, opts)?;
+    let weights = skin::skin_weights(&geometry, &r.rig);
+    Ok(RigOutput {
+        geometry,
+        slicing_points: r.slicing_points,
+        skeleton: r.skeleton,
+        rig: r.rig,
         weights,
     })
 }
