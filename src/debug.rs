@@ -111,6 +111,23 @@ pub fn write_stages(
     Ok(())
 }
 
+/// For a scan whose skeleton failed: the decomposition's pictures (01 … 03) when the
+/// points decompose at all, viewed along the main trend (PCA) as up. Returns whether
+/// pictures were written.
+pub fn write_failed_stages(
+    dir: &Path,
+    points: &[Vec3],
+    params: &crate::skeleton::SkeletonParams,
+) -> std::io::Result<bool> {
+    let Ok(st) = crate::skeleton::decompose(points, params) else {
+        return Ok(false);
+    };
+    let up = st.frame.dir_to_input(Vec3::Y).normalize_or(Vec3::Y);
+    let front = st.frame.dir_to_input(Vec3::Z).normalize_or(Vec3::Z);
+    write_stages(dir, points, &st, up, front)?;
+    Ok(true)
+}
+
 /// Writes every stage's picture, 01 … 04, into `dir`.
 pub fn write_skeleton_stages(
     dir: &Path,

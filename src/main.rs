@@ -316,7 +316,10 @@ fn rig_cmd(
     let t = Instant::now();
     let out = pipeline::rig_file(input, &opts);
     let rig_seconds = t.elapsed().as_secs_f64();
-    let out = out.inspect_err(|_| pb.finish_and_clear())?;
+    let out = out.inspect_err(|e| {
+        pb.finish_and_clear();
+        debug_after_failure(common, input, e);
+    })?;
     let mut extra = Vec::new();
     let result = (|| {
         if let Some(dir) = &common.debug_dir {
@@ -348,6 +351,20 @@ fn rig_cmd(
     Ok(())
 }
 
+/// With `--debug-dir`, a scan that could not be rigged still gets the pictures of its
+/// decomposition (slices, solid, centres, region tree), to see why.
+fn debug_after_failure(common: &Common, input: &Path, e: &Error) {
+    let (Some(dir), Error::BadInput { .. }) = (&common.debug_dir, e) else {
+        return;
+    };
+    let Ok(g) = slicerig::io::load(input) else {
+        return;
+    };
+    let pts = pipeline::slicing_points(&g);
+    // The error stays the one line it is; the pictures are a best effort.
+    let _ = slicerig::debug::write_failed_stages(dir, &pts, &common.params.params());
+}
+
 fn skeleton_cmd(ui: Ui, input: &Path, output: &Path, common: &Common) -> Result<()> {
     let start = Instant::now();
     batch::check_output(input, output, common.force)?;
@@ -358,7 +375,8 @@ fn skeleton_cmd(ui: Ui, input: &Path, output: &Path, common: &Common) -> Result<
         let g = slicerig::io::load(input)?;
         let read = t.elapsed().as_secs_f64();
         pb.set_message(format!("{}: slicing", file_name(input)));
-        let (pts, r) = pipeline::skeleton_of(input, &g, &common.params.params())?;
+        let (pts, r) = pipeline::skeleton_of(input, &g, &common.params.params())
+            .inspect_err(|e| debug_after_failure(common, input, e))?;
         if let Some(dir) = &common.debug_dir {
             pb.set_message(format!("debug pictures into {}", dir.display()));
             slicerig::debug::write_skeleton_stages(dir, &pts, &r)

@@ -300,3 +300,35 @@ fn skeleton_command_writes_json_and_debug_pictures() {
         assert_eq!(&bytes[1..4], b"PNG");
     }
 }
+
+/// A refused scan with `--debug-dir` still gets the pictures of its decomposition, and
+/// still no output and the same one-line error.
+#[test]
+fn a_refused_scan_still_draws_its_decomposition() {
+    let d = tmpdir("refused-debug");
+    let mut s = 11u64;
+    let cube: Vec<[f32; 3]> = (0..20_000)
+        .map(|_| [lcg(&mut s), lcg(&mut s), lcg(&mut s)])
+        .collect();
+    let input = d.join("cube.ply");
+    write_ply_xyz(&input, &cube);
+    let out = d.join("cube.glb");
+    let pics = d.join("pictures");
+    let (code, err) = rig(
+        &input,
+        &out,
+        &["--debug-dir", pics.to_str().expect("utf-8")],
+    );
+    assert_eq!(code, 2, "{err}");
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert!(!out.exists());
+    for f in [
+        "01_slices.png",
+        "01b_solid.png",
+        "02_centres.png",
+        "03_initial.png",
+    ] {
+        let png = std::fs::read(pics.join(f)).unwrap_or_default();
+        assert!(png.starts_with(b"\x89PNG"), "{f} missing or not a PNG");
+    }
+}
