@@ -222,9 +222,17 @@ fn decompose_peeled(
     let local = frame.points_to_local(points);
     let (lo, hi) = normalize::oriented_bounds(&local);
     let extent = (hi - lo).max_element();
-    if !(extent.is_finite() && lo.is_finite() && hi.is_finite()) {
+    // f32 grids need room: coordinates within ±1e30 (no scanner's unit comes close) and
+    // an extent that a grid cell can still divide.
+    let span = lo.abs().max(hi.abs()).max_element();
+    if !(extent.is_finite() && span.is_finite() && span < 1e30) {
         return Err(SkeletonError(
             "the coordinates are too large to measure (their extent overflows)".into(),
+        ));
+    }
+    if extent < 1e-30 || extent < span * 1e-6 {
+        return Err(SkeletonError(
+            "the points span too small a region to measure at their coordinates' precision".into(),
         ));
     }
     tick("normalize (PCA, frame)");
@@ -559,4 +567,48 @@ fn facing(sk: &CurveSkeleton, up: Vec3, height: f32, grid: &Grid, solid: &[bool]
     let conf = ((vote.abs() / 2.0).min(1.0) * (2.0 * flatness).min(1.0)).clamp(0.0, 1.0);
     let front = if vote >= 0.0 { front_line } else { -front_line };
     (front, conf)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A cloud of `n` points spread over `scale` around `centre` (a lattice: no rng).
+    fn cloud(centre: Vec3, scale: Vec3, n: usize) -> Vec<Vec3> {
+        (0..n)
+            .map(|i| {
+                let f = |k: usize| ((i * k * 7919) % 1000) as f32 / 1000.0 - 0.5;
+                centre + Vec3::new(f(1), f(3), f(7)) * scale
+            })
+            .collect()
+    }
+
+    #[test]
+    fn coordinates_near_the_f32_limit_are_refused_not_overflowed() {
+        // Found by fuzzing: finite points up to ±3e38 overflowed the grid's dims.
+        let pts = cloud(Vec3::ZERO, Vec3::new(3e38, 1e38, 2e38), 500);
+        let e = extract(&pts, &SkeletonParams::default())
+            .err()
+            .expect("refused");
+        assert!(e.0.contains("too large"), "{}", e.0);
+    }
+
+    #[test]
+    fn a_cloud_too_small_for_its_coordinates_is_refused() {
+        // A body 1e-31 across, and a 1 mm body at 1e7 (below f32's precision there):
+        // refused (as a line, a plane or too small), never a panic or a huge grid.
+        for pts in [
+            cloud(Vec3::ZERO, Vec3::new(1e-31, 2e-31, 3e-31), 500),
+            cloud(Vec3::splat(1e7), Vec3::new(1e-3, 2e-3, 3e-3), 500),
+            cloud(Vec3::splat(3e3), Vec3::new(1e-3, 2e-3, 3e-3), 500),
+        ] {
+            assert!(extract(&pts, &SkeletonParams::default()).is_err());
+        }
+    }
+
+    #[test]
+    fn a_degenerate_cell_size_gives_a_bounded_grid() {
+        let g = Grid::covering(Vec3::ZERO, Vec3::ONE, 0.0);
+        assert!(g.dims.min_element() >= 1 && g.dims.max_element() <= 1_000_002);
+    }
 }

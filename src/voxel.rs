@@ -40,7 +40,9 @@ impl Grid {
     /// A grid covering `lo..hi` with cubic cells of `size`, one empty cell of margin.
     pub fn covering(lo: Vec3, hi: Vec3, size: f32) -> Grid {
         let origin = lo - Vec3::splat(size * 1.5);
-        let dims = ((hi - origin) / size).ceil().as_ivec3() + IVec3::splat(2);
+        // Clamped before the conversion: a degenerate size must not overflow the dims.
+        let cells = ((hi - origin) / size).ceil();
+        let dims = cells.clamp(Vec3::ZERO, Vec3::splat(1e6)).as_ivec3() + IVec3::splat(2);
         Grid {
             origin,
             size,
