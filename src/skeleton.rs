@@ -122,39 +122,38 @@ pub fn extract(points: &[Vec3], params: &SkeletonParams) -> Result<SkeletonResul
             Err(e) if first_error.is_none() => return Err(e),
             Err(_) => continue,
         };
+        // Naming the extremities is cheap and tells whether limbs may be in contact.
+        let (stages, naming) = name_extremities(stages);
+        let stages = match naming {
+            Ok(topo) => match skeletonize_named(points, stages, topo, &p) {
+                Ok(r) => return Ok(r),
+                Err(e) => {
+                    first_error.get_or_insert(e);
+                    continue;
+                }
+            },
+            // A shape that is not a human's at the first try (wandering limbs, no
+            // thighs) is refused at once: finer grids and cuts only part limbs that
+            // touch.
+            Err(e) if e.shapeless && first_error.is_none() => {
+                return Err(SkeletonError(e.message));
+            }
+            Err(e) => {
+                first_error.get_or_insert(SkeletonError(e.message));
+                stages
+            }
+        };
         // When limbs touch, cut the contacts (up to three rounds, each on the body
         // sliced again) and try once more.
-        // (Naming the extremities is cheap; the contacts are looked for only when it
-        // fails, the usual sign of limbs in contact.)
-        let naming = graph::identify(&stages.regions, stages.root_region, &stages.leaves);
-        // A shape that is not a human's at the first try (wandering limbs, no thighs)
-        // is refused at once: finer grids and cuts only part limbs that touch.
-        if let Err(e) = &naming {
-            if e.shapeless && first_error.is_none() {
-                return Err(SkeletonError(e.message.clone()));
-            }
-        }
-        let mut cut = if naming.is_ok() {
-            None
-        } else {
-            cut_contacts(&stages)
+        let Some(solid) = cut_contacts(&stages) else {
+            continue;
         };
         let kept: Vec<Vec3> = stages
             .leaves
             .iter()
             .map(|&l| stages.regions[l].centre)
             .collect();
-        match skeletonize(points, stages, &p) {
-            Ok(r) => return Ok(r),
-            Err(e) => {
-                first_error.get_or_insert(e);
-            }
-        }
-        let Some(solid) = cut.take() else { continue };
-        // skeletonize consumed the stages: rebuild them, then slice the cut solid.
-        let Ok(mut stages) = decompose_peeled(points, &p, peel) else {
-            continue;
-        };
+        let mut stages = stages;
         let mut solid = Some(solid);
         // Each round cuts what the previous slicing still shows touching.
         for _round in 0..3 {
@@ -425,6 +424,28 @@ pub fn skeletonize(
     stages: Stages,
     params: &SkeletonParams,
 ) -> Result<SkeletonResult, SkeletonError> {
+    let (stages, naming) = name_extremities(stages);
+    let topo = naming.map_err(|e| SkeletonError(e.message))?;
+    skeletonize_named(points, stages, topo, params)
+}
+
+/// Names the extremities (the labels of §4.2), timed with the stages.
+fn name_extremities(mut stages: Stages) -> (Stages, Result<graph::Topology, graph::NotHuman>) {
+    let clock = std::time::Instant::now();
+    let naming = graph::identify(&stages.regions, stages.root_region, &stages.leaves);
+    stages
+        .timings
+        .push(("labels (identify)", clock.elapsed().as_secs_f64()));
+    (stages, naming)
+}
+
+/// [`skeletonize`] once the extremities are named.
+fn skeletonize_named(
+    points: &[Vec3],
+    stages: Stages,
+    topo: graph::Topology,
+    params: &SkeletonParams,
+) -> Result<SkeletonResult, SkeletonError> {
     let Stages {
         frame,
         extent,
@@ -432,8 +453,6 @@ pub fn skeletonize(
         solid,
         layers,
         regions,
-        root_region,
-        leaves,
         ..
     } = &stages;
     let (frame, extent, thickness) = (*frame, *extent, layers.thickness);
@@ -443,9 +462,6 @@ pub fn skeletonize(
         timings.push((what, clock.elapsed().as_secs_f64()));
         clock = std::time::Instant::now();
     };
-    let topo =
-        graph::identify(regions, *root_region, leaves).map_err(|e| SkeletonError(e.message))?;
-    tick("labels (identify)");
     let rp = RefineParams {
         search_distance: thickness,
         search_step: params.search_step * extent,
