@@ -1243,15 +1243,7 @@ fn conjugate_gradients(d: &Level, m: usize, tolerance: f64, mut x: Vec<f32>) -> 
         }
         a.apply(&p, &mut q, m);
         let pq = column_dots(&p, &q, m);
-        let alpha: Vec<f32> = (0..m)
-            .map(|c| {
-                if active[c] && pq[c] > 0.0 {
-                    (rz[c] / pq[c]) as f32
-                } else {
-                    0.0
-                }
-            })
-            .collect();
+        let alpha = step_ratios(&rz, &pq, &active);
         x.par_chunks_mut(m * CHUNK)
             .zip(r.par_chunks_mut(m * CHUNK))
             .zip(p.par_chunks(m * CHUNK).zip(q.par_chunks(m * CHUNK)))
@@ -1270,15 +1262,7 @@ fn conjugate_gradients(d: &Level, m: usize, tolerance: f64, mut x: Vec<f32>) -> 
             });
         precondition(&r, &mut z);
         let rz_new = column_dots(&r, &z, m);
-        let beta: Vec<f32> = (0..m)
-            .map(|c| {
-                if active[c] && rz[c] > 0.0 {
-                    (rz_new[c] / rz[c]) as f32
-                } else {
-                    0.0
-                }
-            })
-            .collect();
+        let beta = step_ratios(&rz_new, &rz, &active);
         p.par_chunks_mut(m * CHUNK)
             .zip(z.par_chunks(m * CHUNK))
             .for_each(|(ps, zs)| {
@@ -1291,6 +1275,16 @@ fn conjugate_gradients(d: &Level, m: usize, tolerance: f64, mut x: Vec<f32>) -> 
         rz = rz_new;
     }
     x
+}
+
+/// Per column, `num / den` where the column is still active and `den` is positive, else
+/// 0 (the conjugate gradients' step sizes alpha and beta).
+fn step_ratios(num: &[f64], den: &[f64], active: &[bool]) -> Vec<f32> {
+    num.iter()
+        .zip(den)
+        .zip(active)
+        .map(|((&n, &d), &a)| if a && d > 0.0 { (n / d) as f32 } else { 0.0 })
+        .collect()
 }
 
 /// The four strongest allowed weights of `w` (one value per joint), normalised, small
