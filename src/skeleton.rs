@@ -364,15 +364,9 @@ pub fn cut_contacts(stages: &Stages) -> Option<Vec<bool>> {
     let mut solid = stages.solid.clone();
     let mut any = false;
     for b in &branches {
-        let mut cut = solid.clone();
-        for i in contact::contact_cells(&stages.grid, &stages.regions, b) {
-            cut[i] = false;
-        }
-        // A cut that severs a part (the head at its neck) is not a contact.
-        let kept = voxel::keep_large_components(&stages.grid, &cut, 1.0);
-        let count = |s: &[bool]| s.iter().filter(|&&v| v).count();
-        if count(&kept) as f32 >= 0.995 * count(&cut) as f32 && count(&cut) < count(&solid) {
-            solid = kept;
+        let cells = contact::contact_cells(&stages.grid, &stages.regions, b);
+        if let Some(cut) = cut_cells(&stages.grid, &solid, &cells) {
+            solid = cut;
             any = true;
         }
     }
@@ -383,19 +377,28 @@ pub fn cut_contacts(stages: &Stages) -> Option<Vec<bool>> {
         &stages.region_of,
         0.1 * stages.extent,
     );
-    if !touch.is_empty() {
-        let mut cut = solid.clone();
-        for &i in &touch {
-            cut[i] = false;
-        }
-        let kept = voxel::keep_large_components(&stages.grid, &cut, 1.0);
-        let count = |s: &[bool]| s.iter().filter(|&&v| v).count();
-        if count(&kept) as f32 >= 0.995 * count(&cut) as f32 {
-            solid = kept;
-            any = true;
-        }
+    if let Some(cut) = cut_cells(&stages.grid, &solid, &touch) {
+        solid = cut;
+        any = true;
     }
     any.then_some(solid)
+}
+
+/// `solid` without `cells`, when that removes something and severs no part: the
+/// largest piece must keep 99.5 % of what remains (a cut through the neck would leave
+/// the head apart, and that is not a contact).
+fn cut_cells(grid: &Grid, solid: &[bool], cells: &[usize]) -> Option<Vec<bool>> {
+    let mut cut = solid.to_vec();
+    for &i in cells {
+        cut[i] = false;
+    }
+    let count = |s: &[bool]| s.iter().filter(|&&v| v).count();
+    let left = count(&cut);
+    if left == count(solid) {
+        return None;
+    }
+    let kept = voxel::keep_large_components(grid, &cut, 1.0);
+    (count(&kept) as f32 >= 0.995 * left as f32).then_some(kept)
 }
 
 /// Slices the stages again from a solid with contacts cut (the depth follows the cut).
