@@ -471,10 +471,10 @@ pub fn build_skeleton(
         .collect();
     let torso_nodes: Vec<usize> = (0..nodes.len()).collect();
     // The head starts where the torso line ends. The head is rigid: from the neck the
-    // line runs straight to the skull's centre (the deepest cell of the head), not
+    // line runs straight to the skull's centre (found above), not
     // through the centres of the cross-sections below it, which the jaw and a filled
     // mouth pull forward.
-    let mut skull_at = None;
+    let mut straight_head = false;
     if let Some((hp, hr)) = branch_pts.first_mut() {
         if !hp.is_empty() {
             hp.remove(0);
@@ -493,7 +493,7 @@ pub fn build_skeleton(
                 hr.drain(..=j);
                 hp.insert(0, skull);
                 hr.insert(0, r0);
-                skull_at = Some(skull);
+                straight_head = true;
             }
         }
     }
@@ -562,7 +562,7 @@ pub fn build_skeleton(
                 let u = 1.0 - t;
                 let qi = start_p * (u * u) + control * (2.0 * u * t) + q * (t * t);
                 let dir = (control - start_p) * u + (q - control) * t;
-                let c = if k == 0 && skull_at.is_some() {
+                let c = if k == 0 && straight_head {
                     qi
                 } else {
                     section_centre(grid, solid, qi, dir, params.band, rad.max(params.band))
