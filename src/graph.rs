@@ -379,6 +379,9 @@ pub struct CurveSkeleton {
     /// in the order head, arms[0], arms[1], legs[0], legs[1]. Not skeleton nodes: they
     /// lie on the surface, not inside.
     pub tips: [Vec3; 5],
+    /// The head chain's node at the skull's centre, where the straight head line
+    /// from the neck ends (none when the head had no thick core).
+    pub skull: Option<usize>,
 }
 
 impl CurveSkeleton {

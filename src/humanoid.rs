@@ -490,10 +490,10 @@ pub fn build_rig(sk: &CurveSkeleton, up: Vec3, front: Vec3, height: f32) -> Rig 
         )
     };
     let (al, ar, mut lgl, mut lgr) = (arm(la), arm(ra), leg(ll), leg(rl));
-    // The spine runs behind the torso's centre line, and the hip joints and the neck
-    // with it: the centre line moved back by SPINE_BACK of the height. The skull base
-    // is not moved: the head line already runs straight from the neck to the skull's
-    // centre, behind the jaw.
+    // The spine runs behind the torso's centre line, and the hip joints with it: the
+    // centre line moved back by SPINE_BACK of the height. The neck and the skull base
+    // are not moved: the skeleton's neck line already runs at the cervical spine
+    // (`refine::settle_neck`).
     let back = -front * p::SPINE_BACK * h;
     // The hip joints: front-to-back at the spine's depth, left-right and height from
     // the thighs.
@@ -502,7 +502,6 @@ pub fn build_rig(sk: &CurveSkeleton, up: Vec3, front: Vec3, height: f32) -> Rig 
             l.root += front * (c - l.root).dot(front) + back;
         }
     }
-    let neck = neck + back;
 
     let hips = (lgl.root + lgr.root) * 0.5;
     // Spine and chest on the torso line between the hips and the neck.

@@ -322,6 +322,84 @@ fn find_neck(
     best.map(|b| b.1).unwrap_or(first)
 }
 
+/// Where the cervical spine lies between the nape (0) and the throat (1). The spine
+/// runs behind the airway, not through the neck's centre: on the 24 MakeHuman dev
+/// bodies the neck joint sits at 0.23–0.41 of the neck's front–back depth (median
+/// 0.33), the middle of the neck at 0.14–0.32.
+pub const NECK_SPINE_DEPTH: f32 = 0.35;
+
+/// Moves the neck line back to the cervical spine once the front is known. The neck
+/// point goes to [`NECK_SPINE_DEPTH`] of its cross-section's front–back depth; the
+/// straight head line follows it, less and less up to the skull's centre, and so does
+/// the torso line's top over the same length. Without this the line runs through the
+/// middle of the throat, where a mesh's mouth and pharynx are hollow; a scan's solid,
+/// which fills them, cannot tell.
+pub fn settle_neck(
+    sk: &mut CurveSkeleton,
+    front: Vec3,
+    grid: &Grid,
+    solid: &[bool],
+    depth: &[f32],
+) {
+    let Some(skull) = sk.skull else { return };
+    let (Some(&neck), Some(k_skull)) = (
+        sk.head.nodes.first(),
+        sk.head.nodes.iter().position(|&i| i == skull),
+    ) else {
+        return;
+    };
+    let (n, s) = (sk.nodes[neck].position, sk.nodes[skull].position);
+    let length = (s - n).length();
+    let axis = (s - n).normalize_or_zero();
+    let f = (front - axis * front.dot(axis)).normalize_or_zero();
+    if axis == Vec3::ZERO || f == Vec3::ZERO {
+        return;
+    }
+    let lateral = axis.cross(f);
+    let head_radius = grid
+        .cell_of(s)
+        .map(|c| depth[grid.index(c)] * grid.size)
+        .unwrap_or(0.0)
+        .max(grid.size * 3.0);
+    // The section's front–back extent near the mid-line (the sides may reach the
+    // trapezius).
+    let cells = section_cells(grid, solid, n, axis, grid.size * 1.5, head_radius * 1.5);
+    let (lo, hi) = cells
+        .iter()
+        .filter(|c| (**c - n).dot(lateral).abs() <= 0.5 * head_radius)
+        .map(|c| (*c - n).dot(f))
+        .fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), v| {
+            (lo.min(v), hi.max(v))
+        });
+    if lo > hi {
+        return;
+    }
+    let (lo, hi) = (lo - 0.5 * grid.size, hi + 0.5 * grid.size);
+    let target = lo + NECK_SPINE_DEPTH * (hi - lo);
+    if target >= 0.0 {
+        return;
+    }
+    let shift = f * target;
+    // Each node moves by the shift times its weight: 1 at the neck, 0 a neck-to-skull
+    // length away along either line.
+    let mut weight: Vec<(usize, f32)> = Vec::new();
+    for &i in &sk.head.nodes[..k_skull] {
+        let t = (sk.nodes[i].position - n).dot(axis) / length;
+        weight.push((i, (1.0 - t).clamp(0.0, 1.0)));
+    }
+    let mut below = 0.0;
+    for w in sk.torso.nodes.windows(2).rev() {
+        below += (sk.nodes[w[1]].position - sk.nodes[w[0]].position).length();
+        if below >= length {
+            break;
+        }
+        weight.push((w[0], 1.0 - below / length));
+    }
+    for (i, w) in weight {
+        sk.nodes[i].position += shift * w;
+    }
+}
+
 /// Builds the optimised curve skeleton from the named region chains.
 pub fn build_skeleton(
     regions: &[Region],
@@ -533,6 +611,7 @@ pub fn build_skeleton(
     let pelvis_end = conn[3].min(conn[4]);
 
     let mut chains: Vec<Chain> = Vec::new();
+    let mut skull_node = None;
     for (k, (p, r)) in branch_pts.iter().enumerate() {
         let start = if k == 0 {
             neck_end
@@ -575,6 +654,9 @@ pub fn build_skeleton(
                     radius: rad * 0.5,
                 });
             }
+        }
+        if k == 0 && straight_head && !p.is_empty() {
+            skull_node = Some(nodes.len());
         }
         let mut line = centre_across(grid, solid, p, r, params.band);
         smooth(&mut line, params.smoothing);
@@ -662,6 +744,7 @@ pub fn build_skeleton(
     ];
     let mut sk = CurveSkeleton {
         tips,
+        skull: skull_node,
         nodes,
         edges: Vec::new(),
         torso: Chain {
@@ -717,5 +800,78 @@ mod tests {
             .collect();
         let c = section_centre(&grid, &solid, Vec3::new(0.0, 0.1, 0.1), Vec3::Y, 0.1, 0.6).unwrap();
         assert!((c.x - 0.2).abs() < 0.03 && c.z.abs() < 0.03, "{c}");
+    }
+
+    /// A neck (a vertical cylinder) under a skull (a ball), with a straight line of
+    /// nodes up the cylinder's axis to the ball's centre and a torso line below it.
+    fn neck_and_skull() -> (CurveSkeleton, Grid, Vec<bool>, Vec<f32>) {
+        let grid = Grid::covering(Vec3::new(-0.5, -0.2, -0.5), Vec3::new(0.5, 1.3, 0.5), 0.02);
+        let solid: Vec<bool> = (0..grid.len())
+            .map(|i| {
+                let p = grid.centre(grid.cell(i));
+                let neck = p.x * p.x + p.z * p.z < 0.1f32.powi(2) && p.y < 0.9;
+                neck || (p - Vec3::new(0.0, 0.9, 0.0)).length() < 0.2
+            })
+            .collect();
+        let depth = crate::voxel::depth(&grid, &solid);
+        let node = |y: f32, part| SkeletonNode {
+            position: Vec3::new(0.0, y, 0.0),
+            part,
+            radius: 0.1,
+        };
+        // Torso 0.0..=0.5 (nodes 0..=5), head 0.5..=0.9 (5..=9), the skull node 9.
+        let mut nodes: Vec<SkeletonNode> =
+            (0..=5).map(|i| node(i as f32 * 0.1, Part::Torso)).collect();
+        nodes.extend((6..=9).map(|i| node(i as f32 * 0.1, Part::Head)));
+        let chain = |part, nodes: Vec<usize>| Chain {
+            part,
+            nodes,
+            beyond: vec![],
+        };
+        let empty = || chain(Part::Arm, vec![]);
+        let mut sk = CurveSkeleton {
+            nodes,
+            edges: vec![],
+            torso: chain(Part::Torso, (0..=5).collect()),
+            head: chain(Part::Head, (5..=9).collect()),
+            arms: [empty(), empty()],
+            legs: [empty(), empty()],
+            tips: [Vec3::ZERO; 5],
+            skull: Some(9),
+        };
+        sk.rebuild_edges();
+        (sk, grid, solid, depth)
+    }
+
+    #[test]
+    fn the_neck_line_moves_back_to_the_spine() {
+        let (mut sk, grid, solid, depth) = neck_and_skull();
+        settle_neck(&mut sk, Vec3::Z, &grid, &solid, &depth);
+        let z = |i: usize| sk.nodes[i].position.z;
+        // The neck (radius 0.1, depth 0.2): 35 % of the depth from the nape is 0.03
+        // behind the axis. Half-way to the skull, half that; the skull stays.
+        let expected = -0.1 + NECK_SPINE_DEPTH * 0.2;
+        assert!((z(5) - expected).abs() < 0.012, "neck at z {}", z(5));
+        assert!((z(7) - 0.5 * z(5)).abs() < 0.005, "mid-neck at z {}", z(7));
+        assert!(z(9).abs() < 1e-6);
+        // The torso's top bends with it; a neck-to-skull length below it does not.
+        assert!(z(4) < 0.0 && z(4) > z(5), "torso top at z {}", z(4));
+        assert!(z(1).abs() < 1e-6);
+        // Facing the other way moves it the other way (back is behind the front).
+        let (mut sk, ..) = neck_and_skull();
+        settle_neck(&mut sk, -Vec3::Z, &grid, &solid, &depth);
+        assert!((sk.nodes[5].position.z + expected).abs() < 0.012);
+    }
+
+    #[test]
+    fn a_neck_line_already_behind_the_spine_stays() {
+        let (mut sk, grid, solid, depth) = neck_and_skull();
+        for n in &mut sk.nodes {
+            n.position.z = -0.06;
+        }
+        let before: Vec<Vec3> = sk.nodes.iter().map(|n| n.position).collect();
+        settle_neck(&mut sk, Vec3::Z, &grid, &solid, &depth);
+        let after: Vec<Vec3> = sk.nodes.iter().map(|n| n.position).collect();
+        assert_eq!(before, after);
     }
 }

@@ -474,7 +474,7 @@ fn skeletonize_named(
         smoothing: 2,
         tip_reach: 0.15 * extent,
     };
-    let local_sk = refine::build_skeleton(regions, &topo, grid, solid, &stages.depth, &rp);
+    let mut local_sk = refine::build_skeleton(regions, &topo, grid, solid, &stages.depth, &rp);
     tick("connect and refine");
 
     // Up: from the feet to the head. Front: the feet point forward.
@@ -495,6 +495,7 @@ fn skeletonize_named(
     let hmax = heights.iter().copied().fold(f32::NEG_INFINITY, f32::max);
     let height = hmax - hmin;
     let (front_l, front_confidence) = facing(&local_sk, up_l, height, grid, solid);
+    refine::settle_neck(&mut local_sk, front_l, grid, solid, &stages.depth);
     tick("up and front");
 
     let (unit, to_metres) = normalize::guess_unit(height);
