@@ -381,11 +381,12 @@ pub fn settle_neck(
     }
     let shift = f * target;
     // Each node moves by the shift times its weight: 1 at the neck, 0 a neck-to-skull
-    // length away along either line.
+    // length away along either line. Up the head line 1 − t² (t = 0 at the neck, 1 at
+    // the skull): the pharynx reaches up to the skull base.
     let mut weight: Vec<(usize, f32)> = Vec::new();
     for &i in &sk.head.nodes[..k_skull] {
         let t = (sk.nodes[i].position - n).dot(axis) / length;
-        weight.push((i, (1.0 - t).clamp(0.0, 1.0)));
+        weight.push((i, (1.0 - t * t).clamp(0.0, 1.0)));
     }
     let mut below = 0.0;
     for w in sk.torso.nodes.windows(2).rev() {
@@ -849,10 +850,10 @@ mod tests {
         settle_neck(&mut sk, Vec3::Z, &grid, &solid, &depth);
         let z = |i: usize| sk.nodes[i].position.z;
         // The neck (radius 0.1, depth 0.2): 35 % of the depth from the nape is 0.03
-        // behind the axis. Half-way to the skull, half that; the skull stays.
+        // behind the axis. Half-way to the skull, 1 − 0.5² of that; the skull stays.
         let expected = -0.1 + NECK_SPINE_DEPTH * 0.2;
         assert!((z(5) - expected).abs() < 0.012, "neck at z {}", z(5));
-        assert!((z(7) - 0.5 * z(5)).abs() < 0.005, "mid-neck at z {}", z(7));
+        assert!((z(7) - 0.75 * z(5)).abs() < 0.005, "mid-neck at z {}", z(7));
         assert!(z(9).abs() < 1e-6);
         // The torso's top bends with it; a neck-to-skull length below it does not.
         assert!(z(4) < 0.0 && z(4) > z(5), "torso top at z {}", z(4));
