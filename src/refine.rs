@@ -429,6 +429,8 @@ pub fn build_skeleton(
         &topo.legs[1],
     ];
     let mut branch_pts: Vec<(Vec<Vec3>, Vec<f32>)> = Vec::new();
+    // The head branch's regions from the neck on.
+    let mut head_regions: &[usize] = &topo.head.regions;
     for b in branches {
         let rs: Vec<usize> = remove_outside(regions, b, grid, solid)
             .into_iter()
@@ -453,6 +455,14 @@ pub fn build_skeleton(
                 .count()
         };
         let rs = &rs[skip..];
+        if b.part == Part::Head {
+            if let Some(k) = rs
+                .first()
+                .and_then(|r| b.regions.iter().position(|x| x == r))
+            {
+                head_regions = &b.regions[k..];
+            }
+        }
         branch_pts.push((pts(rs), radii(rs)));
     }
 
@@ -463,10 +473,10 @@ pub fn build_skeleton(
     // The skull's centre: the centroid of the head's thick core (cells at least 60 %
     // as deep as its deepest), which holds the cranium and the jaw but not the neck.
     // (The deepest cell alone is one of many near-ties, as often in the jaw as in the
-    // cranium.)
+    // cranium.) Only the regions from the neck on: the branch's first regions can
+    // span the shoulders (arms held out), deeper than any head.
     let head_cells = || {
-        topo.head
-            .regions
+        head_regions
             .iter()
             .flat_map(|&r| regions[r].cells.iter().map(|&c| c as usize))
     };
