@@ -227,6 +227,17 @@ pub fn farthest_ahead(grid: &Grid, depth: &[f32], end: Vec3, dir: Vec3, reach: f
 /// `p` itself when its cell lies at least 2.5 cells deep inside the body, else the
 /// centre of the nearest such cell within `max_radius` (or `p` when there is none).
 pub fn pull_inside(grid: &Grid, depth: &[f32], p: Vec3, max_radius: f32) -> Vec3 {
+    pull_inside_where(grid, depth, p, max_radius, |_| true)
+}
+
+/// [`pull_inside`] to cells (by index) that `accept` allows.
+pub fn pull_inside_where(
+    grid: &Grid,
+    depth: &[f32],
+    p: Vec3,
+    max_radius: f32,
+    accept: impl Fn(usize) -> bool,
+) -> Vec3 {
     const SAFE: f32 = 2.5;
     if let Some(c) = grid.cell_of(p) {
         if depth[grid.index(c)] >= SAFE {
@@ -240,7 +251,7 @@ pub fn pull_inside(grid: &Grid, depth: &[f32], p: Vec3, max_radius: f32) -> Vec3
         for dy in -r..=r {
             for dx in -r..=r {
                 let c = c0 + IVec3::new(dx, dy, dz);
-                if !grid.contains(c) || depth[grid.index(c)] < SAFE {
+                if !grid.contains(c) || depth[grid.index(c)] < SAFE || !accept(grid.index(c)) {
                     continue;
                 }
                 let q = grid.centre(c);
@@ -770,12 +781,32 @@ pub fn build_skeleton(
     // Skeleton point regularisation (§4.3): a point outside the body — between the
     // thighs at the crotch, across a shoulder, at a fingertip — moves to the nearest
     // place safely inside instead of being dropped, so the chains stay whole.
-    for n in &mut sk.nodes {
-        n.position = pull_inside(
+    // A branch's node is pulled into its own branch's regions (or cells of none), not
+    // into another's: a raised arm pressed against the head is not pulled into it.
+    let mut owner = vec![0u8; grid.len()];
+    for (k, b) in branches.iter().enumerate() {
+        for &r in &b.regions {
+            for &c in &regions[r].cells {
+                owner[c as usize] = k as u8 + 1;
+            }
+        }
+    }
+    let mut branch_of = vec![0u8; sk.nodes.len()];
+    for (k, c) in [&sk.head, &sk.arms[0], &sk.arms[1], &sk.legs[0], &sk.legs[1]]
+        .into_iter()
+        .enumerate()
+    {
+        for &i in c.nodes.iter().skip(1) {
+            branch_of[i] = k as u8 + 1;
+        }
+    }
+    for (n, &b) in sk.nodes.iter_mut().zip(&branch_of) {
+        n.position = pull_inside_where(
             grid,
             depth,
             n.position,
             (n.radius * 3.0).max(grid.size * 4.0),
+            |c| b == 0 || owner[c] == 0 || owner[c] == b,
         );
     }
     sk.rebuild_edges();
@@ -884,5 +915,27 @@ mod tests {
         settle_neck(&mut sk, Vec3::Z, &grid, &solid, &depth);
         let after: Vec<Vec3> = sk.nodes.iter().map(|n| n.position).collect();
         assert_eq!(before, after);
+    }
+
+    #[test]
+    fn a_thin_limb_is_not_pulled_into_what_it_touches() {
+        // A ball (the head) and a thin rod (an arm) touching it: the rod has no cell
+        // deep enough, the ball has many.
+        let grid = Grid::covering(Vec3::splat(-0.4), Vec3::new(0.8, 0.4, 0.4), 0.02);
+        let solid: Vec<bool> = (0..grid.len())
+            .map(|i| {
+                let p = grid.centre(grid.cell(i));
+                let rod = p.x > 0.0 && p.x < 0.6 && p.y * p.y + p.z * p.z < 0.03f32.powi(2);
+                rod || p.length() < 0.2
+            })
+            .collect();
+        let depth = crate::voxel::depth(&grid, &solid);
+        let p = Vec3::new(0.3, 0.0, 0.0);
+        assert!(
+            pull_inside(&grid, &depth, p, 0.3).x < 0.2,
+            "the plain pull reaches the ball"
+        );
+        let rod_only = |c: usize| grid.centre(grid.cell(c)).x > 0.2;
+        assert_eq!(pull_inside_where(&grid, &depth, p, 0.3, rod_only), p);
     }
 }
