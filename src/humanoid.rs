@@ -532,7 +532,13 @@ pub fn build_rig(sk: &CurveSkeleton, up: Vec3, front: Vec3, height: f32) -> Rig 
         // or up blurs the first much more than a broad or narrow torso the second.
         let sign = if side == 0 { 1.0 } else { -1.0 };
         let by_torso = neck + left_dir * sign * p::SHOULDER_OUT * h - up * p::SHOULDER_DOWN * h;
-        let shoulder = l.root.lerp(by_torso, 0.7);
+        // An arm held against the torso has no upper arm in its chain (the branch
+        // begins at the elbow, where it leaves the torso): its axis points anywhere.
+        let shoulder = if (l.root - by_torso).length() > 0.5 * p::UPPER_ARM * h {
+            by_torso
+        } else {
+            l.root.lerp(by_torso, 0.7)
+        };
         put(sh, clav, shoulder, 0.5);
         put(ua, shoulder, l.mid, 0.6);
         put(la_, l.mid, l.end, l.mid_conf);
@@ -618,5 +624,121 @@ mod tests {
         assert!((pl.at(1.5) - Vec3::new(1.0, 0.5, 0.0)).length() < 1e-6);
         let (s, d) = pl.bend(0.0, 2.0);
         assert!((s - 1.0).abs() < 0.06 && d > 0.6, "{s} {d}");
+    }
+
+    /// A standing stick skeleton 1.8 tall (y up, z front, +x left). `left_arm` is the
+    /// left arm's line from the torso out; the right arm hangs free.
+    fn stick_skeleton(left_arm: &[Vec3]) -> CurveSkeleton {
+        use crate::graph::{Part, SkeletonNode};
+        let mut nodes: Vec<SkeletonNode> = Vec::new();
+        // Points every 3 cm along a polyline, as new nodes after `start` (a node).
+        let mut line = |start: Option<usize>, pts: &[Vec3], part: Part| -> Vec<usize> {
+            let mut ids: Vec<usize> = start.into_iter().collect();
+            for w in pts.windows(2) {
+                let n = ((w[1] - w[0]).length() / 0.03).ceil().max(1.0) as usize;
+                for k in 1..=n {
+                    nodes.push(SkeletonNode {
+                        position: w[0].lerp(w[1], k as f32 / n as f32),
+                        part,
+                        radius: 0.04,
+                    });
+                    ids.push(nodes.len() - 1);
+                }
+            }
+            ids
+        };
+        let v = Vec3::new;
+        let mut torso = line(
+            None,
+            &[v(0.0, 0.92, 0.0), v(0.0, 0.95, 0.0), v(0.0, 1.5, 0.0)],
+            Part::Torso,
+        );
+        torso.remove(0);
+        let pelvis = torso[0];
+        let neck = *torso.last().unwrap_or(&pelvis);
+        let at_height = |y: f32| {
+            torso.iter().copied().min_by(|a, b| {
+                (y - 0.95 - 0.03 * (*a - pelvis) as f32)
+                    .abs()
+                    .total_cmp(&(y - 0.95 - 0.03 * (*b - pelvis) as f32).abs())
+            })
+        };
+        let left_start = at_height(left_arm[0].y).unwrap_or(neck);
+        let head = line(
+            Some(neck),
+            &[v(0.0, 1.5, 0.0), v(0.0, 1.72, 0.02)],
+            Part::Head,
+        );
+        let right = line(
+            Some(neck),
+            &[
+                v(0.0, 1.5, 0.0),
+                v(-0.18, 1.42, 0.0),
+                v(-0.24, 1.12, 0.0),
+                v(-0.27, 0.85, 0.02),
+            ],
+            Part::Arm,
+        );
+        let left = line(Some(left_start), left_arm, Part::Arm);
+        let leg_line = |x: f32| {
+            [
+                v(0.0, 0.95, 0.0),
+                v(x, 0.88, 0.0),
+                v(x, 0.5, 0.0),
+                v(x, 0.08, 0.0),
+                v(x, 0.03, 0.14),
+            ]
+        };
+        let l_leg = line(Some(pelvis), &leg_line(0.1), Part::Leg);
+        let r_leg = line(Some(pelvis), &leg_line(-0.1), Part::Leg);
+        let chain = |part, nodes: Vec<usize>| Chain {
+            part,
+            nodes,
+            beyond: vec![],
+        };
+        let end = |c: &[usize], d: Vec3| nodes[*c.last().unwrap_or(&0)].position + d;
+        let tips = [
+            end(&head, v(0.0, 0.08, 0.0)),
+            end(&left, v(0.0, -0.08, 0.0)),
+            end(&right, v(0.0, -0.08, 0.0)),
+            end(&l_leg, v(0.0, 0.0, 0.06)),
+            end(&r_leg, v(0.0, 0.0, 0.06)),
+        ];
+        let mut sk = CurveSkeleton {
+            nodes,
+            edges: vec![],
+            torso: chain(Part::Torso, torso),
+            head: chain(Part::Head, head),
+            arms: [chain(Part::Arm, left), chain(Part::Arm, right)],
+            legs: [chain(Part::Leg, l_leg), chain(Part::Leg, r_leg)],
+            tips,
+            skull: None,
+        };
+        sk.rebuild_edges();
+        sk
+    }
+
+    #[test]
+    fn an_arm_held_against_the_torso_still_gets_its_shoulder() {
+        let v = Vec3::new;
+        let joint =
+            |rig: &Rig, b: Bone| rig.joints.iter().find(|j| j.bone == b).map(|j| j.position);
+        // Free: out from the neck, down to the hand. Against the torso: its chain
+        // begins at the elbow and joins the torso at the waist.
+        let free = [
+            v(0.0, 1.5, 0.0),
+            v(0.18, 1.42, 0.0),
+            v(0.24, 1.12, 0.0),
+            v(0.27, 0.85, 0.02),
+        ];
+        let pressed = [v(0.0, 1.08, 0.0), v(0.24, 1.12, 0.0), v(0.27, 0.85, 0.02)];
+        let rig = |arm: &[Vec3]| build_rig(&stick_skeleton(arm), Vec3::Y, Vec3::Z, 1.8);
+        let (a, b) = (rig(&free), rig(&pressed));
+        let (sa, sb) = (joint(&a, Bone::LeftUpperArm), joint(&b, Bone::LeftUpperArm));
+        let (Some(sa), Some(sb)) = (sa, sb) else {
+            panic!("no left shoulder")
+        };
+        assert!(sa.y > 1.3, "free arm's shoulder at {sa}");
+        assert!((sa - sb).length() < 0.05 * 1.8, "shoulders {sa} and {sb}");
     }
 }
