@@ -800,7 +800,23 @@ pub fn build_skeleton(
             branch_of[i] = k as u8 + 1;
         }
     }
-    for (n, &b) in sk.nodes.iter_mut().zip(&branch_of) {
+    // The straight head line (neck to skull) is rigid: its points stay where they are
+    // while inside the body (a solid left with a hollow in the throat would otherwise
+    // scatter them).
+    let rigid: Vec<usize> = match sk
+        .skull
+        .and_then(|s| sk.head.nodes.iter().position(|&i| i == s))
+    {
+        Some(k) => sk.head.nodes[1..k].to_vec(),
+        None => Vec::new(),
+    };
+    for (i, (n, &b)) in sk.nodes.iter_mut().zip(&branch_of).enumerate() {
+        let inside = grid
+            .cell_of(n.position)
+            .is_some_and(|c| depth[grid.index(c)] > 0.0);
+        if inside && rigid.contains(&i) {
+            continue;
+        }
         n.position = pull_inside_where(
             grid,
             depth,

@@ -79,11 +79,11 @@ fn rotated_translated_millimetre_copy_gives_the_same_skeleton() {
     assert!((rot.inverse() * b.up).dot(a.up) > 0.999);
 }
 
-/// The share of nodes inside the mesh every case must reach. The goal is 98 %; 56
-/// of the 72 inputs reach it, the rest fall short on shoulder lines with the arms
-/// held forward and on some necks (the lowest is 92.8 %), so this guards what holds
-/// today and the test prints each share.
-const MIN_INSIDE: f32 = 0.9;
+/// The share of nodes inside the mesh every case must reach. The goal is 98 %; 71
+/// of the 72 inputs reach it, the lowest (`neutral_arms_forward_scan.ply`, a node at
+/// a shoulder and two at a hand) is 97.9 %, so this guards what holds today and the
+/// test prints each share.
+const MIN_INSIDE: f32 = 0.97;
 
 #[test]
 fn every_shared_case_and_input_gives_a_human_skeleton() {
