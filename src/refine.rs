@@ -825,8 +825,48 @@ pub fn build_skeleton(
             |c| b == 0 || owner[c] == 0 || owner[c] == b,
         );
     }
+    // A limb's points pulled inside can double back (two of them pulled to the same
+    // cell, one between them left out): such detours are dropped from the chain.
+    let nodes = &sk.nodes;
+    for c in sk.arms.iter_mut().chain(sk.legs.iter_mut()) {
+        drop_detours(nodes, &mut c.nodes);
+    }
     sk.rebuild_edges();
     sk
+}
+
+/// Drops the detours of a chain: one or two nodes that leave the line and come back,
+/// adding more than three steps (the chain's median step) of path. A bent elbow or
+/// knee adds at most a step or two. The first and last nodes stay.
+fn drop_detours(nodes: &[SkeletonNode], chain: &mut Vec<usize>) {
+    let at = |c: &[usize], i: usize| nodes[c[i]].position;
+    let mut steps: Vec<f32> = chain
+        .windows(2)
+        .map(|w| (nodes[w[1]].position - nodes[w[0]].position).length())
+        .filter(|&d| d > 0.0)
+        .collect();
+    if steps.len() < 4 {
+        return;
+    }
+    steps.sort_by(f32::total_cmp);
+    let step = steps[steps.len() / 2];
+    let mut i = 1;
+    while i + 1 < chain.len() {
+        let run = (1..=2).find(|&l| {
+            i + l < chain.len() && {
+                let path: f32 = (i - 1..i + l)
+                    .map(|j| (at(chain, j + 1) - at(chain, j)).length())
+                    .sum();
+                path > (at(chain, i + l) - at(chain, i - 1)).length() + 3.0 * step
+            }
+        });
+        match run {
+            Some(l) => {
+                chain.drain(i..i + l);
+            }
+            None => i += 1,
+        }
+    }
 }
 
 #[cfg(test)]
@@ -953,5 +993,32 @@ mod tests {
         );
         let rod_only = |c: usize| grid.centre(grid.cell(c)).x > 0.2;
         assert_eq!(pull_inside_where(&grid, &depth, p, 0.3, rod_only), p);
+    }
+
+    #[test]
+    fn a_chain_that_doubles_back_loses_the_detour_but_keeps_its_bend() {
+        let node = |x: f32, y: f32| SkeletonNode {
+            position: Vec3::new(x, y, 0.0),
+            part: Part::Arm,
+            radius: 0.03,
+        };
+        // Down a line in steps of 0.03, a right-angle bend at node 5, and at node 9
+        // a point 0.12 off the line between two points pulled to the same place.
+        let mut nodes: Vec<SkeletonNode> = (0..=5).map(|i| node(0.0, -0.03 * i as f32)).collect();
+        nodes.extend((1..=3).map(|i| node(0.03 * i as f32, -0.15)));
+        nodes.push(node(0.15, -0.03));
+        nodes.push(node(0.09, -0.15));
+        nodes.extend((4..=6).map(|i| node(0.03 * i as f32, -0.15)));
+        let mut chain: Vec<usize> = (0..nodes.len()).collect();
+        drop_detours(&nodes, &mut chain);
+        assert!(!chain.contains(&9), "the detour stays: {chain:?}");
+        // The bend and both ends stay; no step is longer than the line's.
+        assert!(chain.contains(&5), "the bend went: {chain:?}");
+        assert_eq!((chain[0], *chain.last().unwrap()), (0, nodes.len() - 1));
+        let longest = chain
+            .windows(2)
+            .map(|w| (nodes[w[1]].position - nodes[w[0]].position).length())
+            .fold(0.0f32, f32::max);
+        assert!(longest < 0.031, "a step of {longest}: {chain:?}");
     }
 }
