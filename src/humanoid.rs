@@ -539,9 +539,24 @@ pub fn build_rig(sk: &CurveSkeleton, up: Vec3, front: Vec3, height: f32) -> Rig 
         } else {
             l.root.lerp(by_torso, 0.7)
         };
+        // An elbow too far from where the upper arm and the forearm can reach came
+        // from a chain that wanders (an arm fused with the torso): it is placed by the
+        // two bones' lengths instead, bent back and out, as an IK solver would.
+        let (upper, lower) = (p::UPPER_ARM * h, p::FOREARM * h);
+        let fits = |d: f32, nominal: f32| (0.6 * nominal..=1.5 * nominal).contains(&d);
+        let (elbow, elbow_conf) =
+            if fits((l.mid - shoulder).length(), upper) && fits((l.end - l.mid).length(), lower) {
+                (l.mid, l.mid_conf)
+            } else {
+                let out = left_dir * sign;
+                (
+                    two_bone_middle(shoulder, l.end, upper, lower, out - front * 2.0),
+                    0.3,
+                )
+            };
         put(sh, clav, shoulder, 0.5);
-        put(ua, shoulder, l.mid, 0.6);
-        put(la_, l.mid, l.end, l.mid_conf);
+        put(ua, shoulder, elbow, 0.6);
+        put(la_, elbow, l.end, elbow_conf);
         put(hd, l.end, l.tip, 0.6);
     }
     for (l, side) in [(&lgl, 0usize), (&lgr, 1)] {
@@ -566,6 +581,20 @@ pub fn build_rig(sk: &CurveSkeleton, up: Vec3, front: Vec3, height: f32) -> Rig 
         front,
         height,
     }
+}
+
+/// The middle joint of a two-bone limb from its ends and bone lengths, bent towards
+/// `pole` (the joint lies on the line when the limb is stretched out).
+fn two_bone_middle(root: Vec3, end: Vec3, upper: f32, lower: f32, pole: Vec3) -> Vec3 {
+    let d = (end - root).length();
+    let axis = (end - root).normalize_or_zero();
+    if d >= upper + lower || d <= (upper - lower).abs() || axis == Vec3::ZERO {
+        return root + axis * d * upper / (upper + lower);
+    }
+    let along = (upper * upper - lower * lower + d * d) / (2.0 * d);
+    let across = (upper * upper - along * along).max(0.0).sqrt();
+    let bend = (pole - axis * pole.dot(axis)).normalize_or(axis.any_orthonormal_vector());
+    root + axis * along + bend * across
 }
 
 fn closest_on(pl: &Polyline, q: Vec3) -> Option<Vec3> {
@@ -740,5 +769,18 @@ mod tests {
         };
         assert!(sa.y > 1.3, "free arm's shoulder at {sa}");
         assert!((sa - sb).length() < 0.05 * 1.8, "shoulders {sa} and {sb}");
+    }
+
+    #[test]
+    fn two_bone_middle_keeps_both_lengths_and_bends_to_the_pole() {
+        let (root, end) = (Vec3::ZERO, Vec3::new(0.0, -0.4, 0.0));
+        let m = two_bone_middle(root, end, 0.26, 0.25, -Vec3::Z);
+        assert!(((m - root).length() - 0.26).abs() < 1e-4, "{m}");
+        assert!(((end - m).length() - 0.25).abs() < 1e-4, "{m}");
+        assert!(m.z < -0.1 && m.x.abs() < 1e-5, "bent back: {m}");
+        // Stretched beyond reach: on the line, split by the lengths.
+        let far = Vec3::new(0.0, -0.6, 0.0);
+        let s = two_bone_middle(root, far, 0.3, 0.3, -Vec3::Z);
+        assert!((s - Vec3::new(0.0, -0.3, 0.0)).length() < 1e-5, "{s}");
     }
 }
