@@ -180,7 +180,15 @@ fn tree_path(regions: &[Region], a: usize, b: usize) -> Vec<usize> {
 }
 
 /// Names the five extremities and cuts the tree into torso, head, arm and leg chains.
-pub fn identify(regions: &[Region], root: usize, leaves: &[usize]) -> Result<Topology, NotHuman> {
+///
+/// `strict` also asks the head to end wider than the hands ([`head_ends_wide`]); the
+/// caller relaxes it when no naming passes.
+pub fn identify(
+    regions: &[Region],
+    root: usize,
+    leaves: &[usize],
+    strict: bool,
+) -> Result<Topology, NotHuman> {
     if leaves.len() < 5 {
         return Err(NotHuman::fused(format!(
             "found {} extremities, a human has five (head, two hands, two feet)",
@@ -195,7 +203,7 @@ pub fn identify(regions: &[Region], root: usize, leaves: &[usize]) -> Result<Top
     let mut first_error: Option<NotHuman> = None;
     let mut all_shapeless = true;
     for &head in &order {
-        match name_with_head(regions, root, leaves, head) {
+        match name_with_head(regions, root, leaves, head, strict) {
             Ok(t) => return Ok(t),
             Err(e) => {
                 all_shapeless &= e.shapeless;
@@ -216,6 +224,7 @@ fn name_with_head(
     root: usize,
     leaves: &[usize],
     head: usize,
+    strict: bool,
 ) -> Result<Topology, NotHuman> {
     let mut others: Vec<(f32, usize)> = leaves
         .iter()
@@ -263,7 +272,31 @@ fn name_with_head(
         legs: [leg_chain(0), leg_chain(1)],
     };
     check_limbs(regions, &topo)?;
+    if strict {
+        head_ends_wide(regions, &topo)?;
+    }
     Ok(topo)
+}
+
+/// The head's branch ends in the skull, much wider than a hand: the median radius of
+/// its last third at least 1.3 times the arms' (dev scans whole, turned, torn, noisy
+/// and sparse: 1.65 and more when named right; a raised hand named as the head, its
+/// real head fused with the arm: 0.80–1.02).
+pub fn head_ends_wide(regions: &[Region], topo: &Topology) -> Result<(), NotHuman> {
+    let end_radius = |c: &RegionChain| {
+        let tail = &c.regions[c.regions.len() * 2 / 3..];
+        let mut r: Vec<f32> = tail.iter().map(|&i| regions[i].radius()).collect();
+        r.sort_by(f32::total_cmp);
+        r.get(r.len() / 2).copied().unwrap_or(0.0)
+    };
+    let head = end_radius(&topo.head);
+    let hand = end_radius(&topo.arms[0]).max(end_radius(&topo.arms[1]));
+    if head < 1.3 * hand {
+        return Err(NotHuman::fused(format!(
+            "the head's end is no wider than a hand's ({head:.3} and {hand:.3}): a hand taken for the head"
+        )));
+    }
+    Ok(())
 }
 
 /// Checks that the named chains look like a human's: arms and legs are long and thin
@@ -453,5 +486,72 @@ impl CurveSkeleton {
             .map(|i| find(&mut parent, i))
             .collect();
         roots.len() == 1
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A chain of regions of the given radii (areas of discs), each the parent's child.
+    fn chain(regions: &mut Vec<Region>, part: Part, radii: &[f32]) -> RegionChain {
+        let mut ids = Vec::new();
+        for &r in radii {
+            let parent = regions.len().checked_sub(1);
+            regions.push(Region {
+                layer: regions.len() as u32,
+                cells: vec![],
+                centre: Vec3::ZERO,
+                area: std::f32::consts::PI * r * r,
+                min_height: 0.0,
+                entry_cell: 0,
+                parent,
+            });
+            ids.push(regions.len() - 1);
+        }
+        RegionChain { part, regions: ids }
+    }
+
+    fn topology(head_end: f32) -> (Vec<Region>, Topology) {
+        let mut regions = Vec::new();
+        let torso = chain(&mut regions, Part::Torso, &[0.15; 6]);
+        // A neck, then the head's end; arms thin to 0.04 at the hands.
+        let head = chain(
+            &mut regions,
+            Part::Head,
+            &[0.06, 0.06, 0.09, head_end, head_end, head_end],
+        );
+        let arm = [0.06, 0.05, 0.05, 0.04, 0.04, 0.04];
+        let arms = [
+            chain(&mut regions, Part::Arm, &arm),
+            chain(&mut regions, Part::Arm, &arm),
+        ];
+        let leg = [0.09; 6];
+        let legs = [
+            chain(&mut regions, Part::Leg, &leg),
+            chain(&mut regions, Part::Leg, &leg),
+        ];
+        let topo = Topology {
+            root: 0,
+            torso,
+            head,
+            arms,
+            legs,
+        };
+        (regions, topo)
+    }
+
+    #[test]
+    fn a_head_ends_wider_than_the_hands() {
+        let (regions, topo) = topology(0.08);
+        assert!(head_ends_wide(&regions, &topo).is_ok());
+        // A raised hand taken for the head: it ends as thin as the other hand.
+        let (regions, topo) = topology(0.045);
+        let e = head_ends_wide(&regions, &topo).unwrap_err();
+        assert!(
+            !e.shapeless,
+            "a fused naming, worth another try: {}",
+            e.message
+        );
     }
 }

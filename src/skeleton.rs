@@ -100,7 +100,25 @@ fn oriented_pca(points: &[Vec3]) -> Pca {
 /// Limbs that nearly touch (a raised arm beside the head) fuse at a coarse grid; when
 /// no human structure comes out, the grid is refined (as far as the points' density
 /// allows) and the extraction tried again. The first error is reported if all fail.
+///
+/// Every attempt first names the extremities strictly (the head must end wider than
+/// the hands); only when no attempt succeeds so are they named as before, which may
+/// take a raised hand for a head whose own end is fused with the arm.
 pub fn extract(points: &[Vec3], params: &SkeletonParams) -> Result<SkeletonResult, SkeletonError> {
+    match extract_named(points, params, true) {
+        Ok(r) => Ok(r),
+        Err((e, true)) => Err(e),
+        Err((_, false)) => extract_named(points, params, false).map_err(|(e, _)| e),
+    }
+}
+
+/// The attempts of [`extract`] with the naming `strict` or not. The error says whether
+/// the shape was refused at once (no retry can help).
+fn extract_named(
+    points: &[Vec3],
+    params: &SkeletonParams,
+    strict: bool,
+) -> Result<SkeletonResult, (SkeletonError, bool)> {
     let mut first_error = None;
     // Finer grids first; then, as a last resort, peeling the body's outer cells — a
     // contact is shallow, a real joint deep — which costs the thin ends of limbs.
@@ -119,11 +137,11 @@ pub fn extract(points: &[Vec3], params: &SkeletonParams) -> Result<SkeletonResul
         // once: the retries are for limbs fused by contact, not for those.
         let stages = match decompose_peeled(points, &p, peel) {
             Ok(s) => s,
-            Err(e) if first_error.is_none() => return Err(e),
+            Err(e) if first_error.is_none() => return Err((e, true)),
             Err(_) => continue,
         };
         // Naming the extremities is cheap and tells whether limbs may be in contact.
-        let (stages, naming) = name_extremities(stages);
+        let (stages, naming) = name_extremities(stages, strict);
         let stages = match naming {
             Ok(topo) => match skeletonize_named(points, stages, topo, &p) {
                 Ok(r) => return Ok(r),
@@ -136,7 +154,7 @@ pub fn extract(points: &[Vec3], params: &SkeletonParams) -> Result<SkeletonResul
             // thighs) is refused at once: finer grids and cuts only part limbs that
             // touch.
             Err(e) if e.shapeless && first_error.is_none() => {
-                return Err(SkeletonError(e.message));
+                return Err((SkeletonError(e.message), true));
             }
             Err(e) => {
                 first_error.get_or_insert(SkeletonError(e.message));
@@ -175,11 +193,15 @@ pub fn extract(points: &[Vec3], params: &SkeletonParams) -> Result<SkeletonResul
         if !all_kept {
             continue;
         }
-        if let Ok(r) = skeletonize(points, stages, &p) {
-            return Ok(r);
+        let (stages, naming) = name_extremities(stages, strict);
+        if let Ok(topo) = naming {
+            if let Ok(r) = skeletonize_named(points, stages, topo, &p) {
+                return Ok(r);
+            }
         }
     }
-    Err(first_error.unwrap_or_else(|| SkeletonError("no skeleton found".into())))
+    let e = first_error.unwrap_or_else(|| SkeletonError("no skeleton found".into()));
+    Err((e, false))
 }
 
 /// Normalisation, grid, layers and regions: everything up to the extremities.
@@ -427,15 +449,18 @@ pub fn skeletonize(
     stages: Stages,
     params: &SkeletonParams,
 ) -> Result<SkeletonResult, SkeletonError> {
-    let (stages, naming) = name_extremities(stages);
+    let (stages, naming) = name_extremities(stages, false);
     let topo = naming.map_err(|e| SkeletonError(e.message))?;
     skeletonize_named(points, stages, topo, params)
 }
 
 /// Names the extremities (the labels of §4.2), timed with the stages.
-fn name_extremities(mut stages: Stages) -> (Stages, Result<graph::Topology, graph::NotHuman>) {
+fn name_extremities(
+    mut stages: Stages,
+    strict: bool,
+) -> (Stages, Result<graph::Topology, graph::NotHuman>) {
     let clock = std::time::Instant::now();
-    let naming = graph::identify(&stages.regions, stages.root_region, &stages.leaves);
+    let naming = graph::identify(&stages.regions, stages.root_region, &stages.leaves, strict);
     stages
         .timings
         .push(("labels (identify)", clock.elapsed().as_secs_f64()));
