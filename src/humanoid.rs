@@ -541,7 +541,8 @@ pub fn build_rig(sk: &CurveSkeleton, up: Vec3, front: Vec3, height: f32) -> Rig 
         };
         // An elbow too far from where the upper arm and the forearm can reach came
         // from a chain that wanders (an arm fused with the torso): it is placed by the
-        // two bones' lengths instead, bent back (elbows point behind the body) and a little out, as an IK solver would.
+        // two bones' lengths instead, bent back (elbows point behind the body) and a
+        // little out, as an IK solver would.
         let (upper, lower) = (p::UPPER_ARM * h, p::FOREARM * h);
         let fits = |d: f32, nominal: f32| (0.6 * nominal..=1.5 * nominal).contains(&d);
         let (elbow, elbow_conf) =
