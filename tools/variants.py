@@ -12,6 +12,7 @@ writes, each with its NAME.joints.json moved along:
   OUT/sparse/     the scans cut down to 15,000 points
   OUT/arms_down/  the four A-pose meshes (NAME.obj) and dense clouds (NAME.ply) with both
                   arms turned down against the sides, rigidly by their segments
+  OUT/sitting/    the same bodies sitting on nothing: thighs forward, shins down
 
 Score a set with ../shared/eval/score.py --cases OUT/SET --input scan (mesh or cloud for
 arms_down). Seeded: the same files every run. Needs numpy and trimesh (the test venv).
@@ -108,6 +109,52 @@ def arms_down(cases_dir, out, angle_deg=6.0):
             json.dump(gt, f)
 
 
+def rotation(axis, angle):
+    """Rotation matrix about a unit axis (Rodrigues)."""
+    axis = np.asarray(axis, dtype=float) / np.linalg.norm(axis)
+    k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+    return np.eye(3) + math.sin(angle) * k + (1 - math.cos(angle)) * (k @ k)
+
+
+def sitting(cases_dir, out, hip_deg=85.0, knee_deg=85.0):
+    """The four A-pose bodies sitting (on nothing): thighs turned forward about the hips,
+    shins back down about the knees, rigidly by their segments."""
+    os.makedirs(out, exist_ok=True)
+    for body in ["female", "male", "heavy", "neutral"]:
+        case = f"{body}_apose"
+        lines = open(os.path.join(cases_dir, f"{case}.obj")).read().splitlines()
+        segs = np.array(open(os.path.join(cases_dir, f"{case}.segments.txt")).read().split())
+        gt = json.load(open(os.path.join(cases_dir, f"{case}.joints.json")))
+        joints = {k: np.array(v) for k, v in gt["joints"].items()}
+        verts = np.array([[float(x) for x in l.split()[1:4]] for l in lines if l.startswith("v ")])
+        for side in ["left", "right"]:
+            hip, knee = joints[f"{side}UpperLeg"], joints[f"{side}LowerLeg"]
+            # +X is the body's left, +Z its front: a positive turn about -X lifts the
+            # thigh forward.
+            lift = rotation([-1.0, 0.0, 0.0], math.radians(hip_deg))
+            leg = np.isin(segs, [f"{side}UpperLeg", f"{side}LowerLeg", f"{side}Foot"])
+            verts[leg] = (verts[leg] - hip) @ lift.T + hip
+            for k in [f"{side}LowerLeg", f"{side}Foot"]:
+                joints[k] = (joints[k] - hip) @ lift.T + hip
+            knee = joints[f"{side}LowerLeg"]
+            bend = rotation([1.0, 0.0, 0.0], math.radians(knee_deg))
+            shin = np.isin(segs, [f"{side}LowerLeg", f"{side}Foot"])
+            verts[shin] = (verts[shin] - knee) @ bend.T + knee
+            joints[f"{side}Foot"] = (joints[f"{side}Foot"] - knee) @ bend.T + knee
+        name = f"{body}_sitting"
+        vi = iter(verts)
+        with open(os.path.join(out, f"{name}.obj"), "w") as f:
+            for l in lines:
+                f.write("v %.6f %.6f %.6f\n" % tuple(next(vi)) if l.startswith("v ") else l + "\n")
+        mesh = trimesh.load(os.path.join(out, f"{name}.obj"), force="mesh", process=False)
+        pts, _ = trimesh.sample.sample_surface(mesh, 200000, seed=1)
+        write_ply_xyz(os.path.join(out, f"{name}.ply"), pts)
+        gt["case"] = name
+        gt["joints"] = {k: [float(x) for x in v] for k, v in joints.items()}
+        with open(os.path.join(out, f"{name}.joints.json"), "w") as f:
+            json.dump(gt, f)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("out")
@@ -141,6 +188,8 @@ def main():
         print(case)
     arms_down(args.cases, os.path.join(args.out, "arms_down"))
     print("arms_down")
+    sitting(args.cases, os.path.join(args.out, "sitting"))
+    print("sitting")
 
 
 if __name__ == "__main__":
