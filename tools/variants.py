@@ -74,15 +74,35 @@ def random_rotation(rng):
     )
 
 
+def load_body(cases_dir, case):
+    """A dev mesh: its OBJ lines, vertices, per-vertex segments, joints and the rest."""
+    lines = open(os.path.join(cases_dir, f"{case}.obj")).read().splitlines()
+    segs = np.array(open(os.path.join(cases_dir, f"{case}.segments.txt")).read().split())
+    gt = json.load(open(os.path.join(cases_dir, f"{case}.joints.json")))
+    joints = {k: np.array(v) for k, v in gt["joints"].items()}
+    verts = np.array([[float(x) for x in l.split()[1:4]] for l in lines if l.startswith("v ")])
+    return lines, verts, segs, gt, joints
+
+
+def save_body(out, name, lines, verts, gt, joints):
+    """NAME.obj with the moved vertices, a 200,000-point dense cloud NAME.ply of it, and
+    NAME.joints.json."""
+    vi = iter(verts)
+    with open(os.path.join(out, f"{name}.obj"), "w") as f:
+        for l in lines:
+            f.write("v %.6f %.6f %.6f\n" % tuple(next(vi)) if l.startswith("v ") else l + "\n")
+    mesh = trimesh.load(os.path.join(out, f"{name}.obj"), force="mesh", process=False)
+    pts, _ = trimesh.sample.sample_surface(mesh, 200000, seed=1)
+    write_ply_xyz(os.path.join(out, f"{name}.ply"), pts)
+    gt = dict(gt, case=name, joints={k: [float(x) for x in v] for k, v in joints.items()})
+    with open(os.path.join(out, f"{name}.joints.json"), "w") as f:
+        json.dump(gt, f)
+
+
 def arms_down(cases_dir, out, angle_deg=6.0):
     os.makedirs(out, exist_ok=True)
     for body in ["female", "male", "heavy", "neutral"]:
-        case = f"{body}_apose"
-        lines = open(os.path.join(cases_dir, f"{case}.obj")).read().splitlines()
-        segs = open(os.path.join(cases_dir, f"{case}.segments.txt")).read().split()
-        gt = json.load(open(os.path.join(cases_dir, f"{case}.joints.json")))
-        joints = {k: np.array(v) for k, v in gt["joints"].items()}
-        verts = np.array([[float(x) for x in l.split()[1:4]] for l in lines if l.startswith("v ")])
+        lines, verts, segs, gt, joints = load_body(cases_dir, f"{body}_apose")
         for side, sign in [("left", 1.0), ("right", -1.0)]:
             shoulder = joints[f"{side}UpperArm"]
             d = joints[f"{side}LowerArm"] - shoulder
@@ -90,23 +110,11 @@ def arms_down(cases_dir, out, angle_deg=6.0):
             a = sign * math.radians(angle_deg) - math.atan2(d[0], -d[1])
             c, s = math.cos(a), math.sin(a)
             rot = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-            parts = {f"{side}UpperArm", f"{side}LowerArm", f"{side}Hand"}
-            idx = [i for i, g in enumerate(segs) if g in parts]
-            verts[idx] = (verts[idx] - shoulder) @ rot.T + shoulder
+            arm = np.isin(segs, [f"{side}UpperArm", f"{side}LowerArm", f"{side}Hand"])
+            verts[arm] = (verts[arm] - shoulder) @ rot.T + shoulder
             for k in [f"{side}LowerArm", f"{side}Hand"]:
                 joints[k] = (joints[k] - shoulder) @ rot.T + shoulder
-        name = f"{body}_arms_down"
-        vi = iter(verts)
-        with open(os.path.join(out, f"{name}.obj"), "w") as f:
-            for l in lines:
-                f.write("v %.6f %.6f %.6f\n" % tuple(next(vi)) if l.startswith("v ") else l + "\n")
-        mesh = trimesh.load(os.path.join(out, f"{name}.obj"), force="mesh", process=False)
-        pts, _ = trimesh.sample.sample_surface(mesh, 200000, seed=1)
-        write_ply_xyz(os.path.join(out, f"{name}.ply"), pts)
-        gt["case"] = name
-        gt["joints"] = {k: [float(x) for x in v] for k, v in joints.items()}
-        with open(os.path.join(out, f"{name}.joints.json"), "w") as f:
-            json.dump(gt, f)
+        save_body(out, f"{body}_arms_down", lines, verts, gt, joints)
 
 
 def rotation(axis, angle):
@@ -121,12 +129,7 @@ def sitting(cases_dir, out, hip_deg=85.0, knee_deg=85.0):
     shins back down about the knees, rigidly by their segments."""
     os.makedirs(out, exist_ok=True)
     for body in ["female", "male", "heavy", "neutral"]:
-        case = f"{body}_apose"
-        lines = open(os.path.join(cases_dir, f"{case}.obj")).read().splitlines()
-        segs = np.array(open(os.path.join(cases_dir, f"{case}.segments.txt")).read().split())
-        gt = json.load(open(os.path.join(cases_dir, f"{case}.joints.json")))
-        joints = {k: np.array(v) for k, v in gt["joints"].items()}
-        verts = np.array([[float(x) for x in l.split()[1:4]] for l in lines if l.startswith("v ")])
+        lines, verts, segs, gt, joints = load_body(cases_dir, f"{body}_apose")
         for side in ["left", "right"]:
             hip, knee = joints[f"{side}UpperLeg"], joints[f"{side}LowerLeg"]
             # +X is the body's left, +Z its front: a positive turn about -X lifts the
@@ -141,18 +144,7 @@ def sitting(cases_dir, out, hip_deg=85.0, knee_deg=85.0):
             shin = np.isin(segs, [f"{side}LowerLeg", f"{side}Foot"])
             verts[shin] = (verts[shin] - knee) @ bend.T + knee
             joints[f"{side}Foot"] = (joints[f"{side}Foot"] - knee) @ bend.T + knee
-        name = f"{body}_sitting"
-        vi = iter(verts)
-        with open(os.path.join(out, f"{name}.obj"), "w") as f:
-            for l in lines:
-                f.write("v %.6f %.6f %.6f\n" % tuple(next(vi)) if l.startswith("v ") else l + "\n")
-        mesh = trimesh.load(os.path.join(out, f"{name}.obj"), force="mesh", process=False)
-        pts, _ = trimesh.sample.sample_surface(mesh, 200000, seed=1)
-        write_ply_xyz(os.path.join(out, f"{name}.ply"), pts)
-        gt["case"] = name
-        gt["joints"] = {k: [float(x) for x in v] for k, v in joints.items()}
-        with open(os.path.join(out, f"{name}.joints.json"), "w") as f:
-            json.dump(gt, f)
+        save_body(out, f"{body}_sitting", lines, verts, gt, joints)
 
 
 def main():
