@@ -85,6 +85,29 @@ fn rotated_translated_millimetre_copy_gives_the_same_skeleton() {
 /// test prints each share.
 const MIN_INSIDE: f32 = 0.97;
 
+/// The distance (over the skull's radius) from the nearest limb node to the head line
+/// from the skull up, when it is under half the radius: a limb then runs through the
+/// head (a raised arm resting against it, pulled into it). On the dev inputs the
+/// nearest is 71 %.
+fn limb_in_head(sk: &slicerig::graph::CurveSkeleton) -> Option<f32> {
+    let skull = sk.skull?;
+    let k = sk.head.nodes.iter().position(|&i| i == skull)?;
+    let radius = sk.nodes[skull].radius;
+    let nearest = sk
+        .arms
+        .iter()
+        .chain(&sk.legs)
+        .flat_map(|c| c.nodes.iter().skip(1))
+        .flat_map(|&i| {
+            sk.head.nodes[k..]
+                .iter()
+                .map(move |&j| (sk.nodes[i].position - sk.nodes[j].position).length())
+        })
+        .fold(f32::INFINITY, f32::min)
+        / radius;
+    (nearest < 0.5).then_some(nearest)
+}
+
 #[test]
 fn every_shared_case_and_input_gives_a_human_skeleton() {
     let Some(dir) = shared_cases() else {
@@ -115,6 +138,11 @@ fn every_shared_case_and_input_gives_a_human_skeleton() {
                         format!("{} ends", sk.end_count())
                     } else if share < MIN_INSIDE {
                         format!("{:.1} % inside", share * 100.0)
+                    } else if let Some(d) = limb_in_head(&r.local) {
+                        format!(
+                            "a limb node {:.0} % of the skull's radius from the head line",
+                            d * 100.0
+                        )
                     } else {
                         shares.push(share);
                         String::new()
