@@ -826,13 +826,34 @@ pub fn build_skeleton(
         );
     }
     // A limb's points pulled inside can double back (two of them pulled to the same
-    // cell, one between them left out): such detours are dropped from the chain.
+    // cell, one between them left out): such detours are dropped from the chain, and
+    // so are points pulled onto the one before them (a bone of no length).
     let nodes = &sk.nodes;
+    let same = 0.01 * grid.size;
     for c in sk.arms.iter_mut().chain(sk.legs.iter_mut()) {
         drop_detours(nodes, &mut c.nodes);
+        drop_coincident(nodes, &mut c.nodes, same);
     }
     sk.rebuild_edges();
     sk
+}
+
+/// Drops the nodes of a chain that lie within `same` of the one before (the first, a
+/// junction, stays; of two coincident points the later stays: it may be the end).
+fn drop_coincident(nodes: &[SkeletonNode], chain: &mut Vec<usize>, same: f32) {
+    let mut kept: Vec<usize> = Vec::with_capacity(chain.len());
+    for &i in chain.iter() {
+        match kept.last() {
+            Some(&j)
+                if kept.len() > 1 && (nodes[i].position - nodes[j].position).length() < same =>
+            {
+                kept.pop();
+                kept.push(i);
+            }
+            _ => kept.push(i),
+        }
+    }
+    *chain = kept;
 }
 
 /// Drops the detours of a chain: one or two nodes that leave the line and come back,
@@ -1020,5 +1041,20 @@ mod tests {
             .map(|w| (nodes[w[1]].position - nodes[w[0]].position).length())
             .fold(0.0f32, f32::max);
         assert!(longest < 0.031, "a step of {longest}: {chain:?}");
+    }
+
+    #[test]
+    fn coincident_points_of_a_chain_become_one() {
+        let node = |y: f32| SkeletonNode {
+            position: Vec3::new(0.0, y, 0.0),
+            part: Part::Arm,
+            radius: 0.03,
+        };
+        // A junction with a copy, a run of three copies, and an end on its forerunner.
+        let ys = [0.0, 0.0, 0.1, 0.2, 0.2, 0.2, 0.3, 0.3];
+        let nodes: Vec<SkeletonNode> = ys.iter().map(|&y| node(y)).collect();
+        let mut chain: Vec<usize> = (0..nodes.len()).collect();
+        drop_coincident(&nodes, &mut chain, 1e-4);
+        assert_eq!(chain, vec![0, 1, 2, 5, 7]);
     }
 }

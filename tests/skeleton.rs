@@ -79,11 +79,9 @@ fn rotated_translated_millimetre_copy_gives_the_same_skeleton() {
     assert!((rot.inverse() * b.up).dot(a.up) > 0.999);
 }
 
-/// The share of nodes inside the mesh every case must reach. The goal is 98 %; 71
-/// of the 72 inputs reach it, the lowest (`neutral_arms_forward_scan.ply`, a node at
-/// a shoulder and two at a hand) is 97.9 %, so this guards what holds today and the
-/// test prints each share.
-const MIN_INSIDE: f32 = 0.97;
+/// The share of nodes inside the mesh every case must reach (issue #2's 98 %; the
+/// lowest of the 72 inputs is 98.4 %, and the test prints each share).
+const MIN_INSIDE: f32 = 0.98;
 
 /// The distance (over the skull's radius) from the nearest limb node to the head line
 /// from the skull up, when it is under half the radius: a limb then runs through the
