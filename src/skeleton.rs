@@ -102,7 +102,7 @@ fn oriented_pca(points: &[Vec3]) -> Pca {
 /// allows) and the extraction tried again. The first error is reported if all fail.
 ///
 /// Every attempt first names the extremities strictly (the head must end wider than
-/// the hands); only when no attempt succeeds so are they named as before, which may
+/// the hands); only when no attempt succeeds are they named as before, which may
 /// take a raised hand for a head whose own end is fused with the arm.
 pub fn extract(points: &[Vec3], params: &SkeletonParams) -> Result<SkeletonResult, SkeletonError> {
     match extract_named(points, params, true) {
