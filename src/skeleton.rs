@@ -35,6 +35,7 @@ impl Default for SkeletonParams {
 }
 
 /// The decomposition stages (§4.1–4.2): frame, grid, layers, regions, extremities.
+#[derive(Clone)]
 pub struct Stages {
     pub frame: BodyFrame,
     pub pca: Pca,
@@ -101,25 +102,13 @@ fn oriented_pca(points: &[Vec3]) -> Pca {
 /// no human structure comes out, the grid is refined (as far as the points' density
 /// allows) and the extraction tried again. The first error is reported if all fail.
 ///
-/// Every attempt first names the extremities strictly (the head must end wider than
-/// the hands); only when no attempt succeeds are they named as before, which may
-/// take a raised hand for a head whose own end is fused with the arm.
+/// Every attempt names the extremities strictly (the head must end wider than the
+/// hands). The first naming that passes all but that rule is kept aside and taken only
+/// when no attempt gives a strict one (it may take a raised hand for a head whose own
+/// end is fused with the arm).
 pub fn extract(points: &[Vec3], params: &SkeletonParams) -> Result<SkeletonResult, SkeletonError> {
-    match extract_named(points, params, true) {
-        Ok(r) => Ok(r),
-        Err((e, true)) => Err(e),
-        Err((_, false)) => extract_named(points, params, false).map_err(|(e, _)| e),
-    }
-}
-
-/// The attempts of [`extract`] with the naming `strict` or not. The error says whether
-/// the shape was refused at once (no retry can help).
-fn extract_named(
-    points: &[Vec3],
-    params: &SkeletonParams,
-    strict: bool,
-) -> Result<SkeletonResult, (SkeletonError, bool)> {
     let mut first_error = None;
+    let mut fallback: Option<SkeletonResult> = None;
     // Finer grids first; then, as a last resort, peeling the body's outer cells — a
     // contact is shallow, a real joint deep — which costs the thin ends of limbs.
     for (factor, peel) in [
@@ -137,11 +126,11 @@ fn extract_named(
         // once: the retries are for limbs fused by contact, not for those.
         let stages = match decompose_peeled(points, &p, peel) {
             Ok(s) => s,
-            Err(e) if first_error.is_none() => return Err((e, true)),
+            Err(e) if first_error.is_none() => return Err(e),
             Err(_) => continue,
         };
         // Naming the extremities is cheap and tells whether limbs may be in contact.
-        let (stages, naming) = name_extremities(stages, strict);
+        let (stages, naming) = name_extremities(stages, true);
         let stages = match naming {
             Ok(topo) => match skeletonize_named(points, stages, topo, &p) {
                 Ok(r) => return Ok(r),
@@ -154,10 +143,11 @@ fn extract_named(
             // thighs) is refused at once: finer grids and cuts only part limbs that
             // touch.
             Err(e) if e.shapeless && first_error.is_none() => {
-                return Err((SkeletonError(e.message), true));
+                return Err(SkeletonError(e.message));
             }
             Err(e) => {
                 first_error.get_or_insert(SkeletonError(e.message));
+                keep_relaxed(points, &stages, &p, &mut fallback);
                 stages
             }
         };
@@ -193,15 +183,33 @@ fn extract_named(
         if !all_kept {
             continue;
         }
-        let (stages, naming) = name_extremities(stages, strict);
-        if let Ok(topo) = naming {
-            if let Ok(r) = skeletonize_named(points, stages, topo, &p) {
-                return Ok(r);
+        let (stages, naming) = name_extremities(stages, true);
+        match naming {
+            Ok(topo) => {
+                if let Ok(r) = skeletonize_named(points, stages, topo, &p) {
+                    return Ok(r);
+                }
             }
+            Err(_) => keep_relaxed(points, &stages, &p, &mut fallback),
         }
     }
-    let e = first_error.unwrap_or_else(|| SkeletonError("no skeleton found".into()));
-    Err((e, false))
+    fallback.ok_or_else(|| first_error.unwrap_or_else(|| SkeletonError("no skeleton found".into())))
+}
+
+/// Keeps the skeleton of `stages` named without the head's width rule, when no other
+/// is kept yet and that naming passes.
+fn keep_relaxed(
+    points: &[Vec3],
+    stages: &Stages,
+    params: &SkeletonParams,
+    fallback: &mut Option<SkeletonResult>,
+) {
+    if fallback.is_some() {
+        return;
+    }
+    if let Ok(topo) = graph::identify(&stages.regions, stages.root_region, &stages.leaves, false) {
+        *fallback = skeletonize_named(points, stages.clone(), topo, params).ok();
+    }
 }
 
 /// Normalisation, grid, layers and regions: everything up to the extremities.
