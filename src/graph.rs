@@ -189,6 +189,14 @@ pub fn identify(
     leaves: &[usize],
     strict: bool,
 ) -> Result<Topology, NotHuman> {
+    // One extremity or none is a blob (a sphere), not limbs in contact: contacts hide
+    // a hand or a leg, never all four limbs and the head's end.
+    if leaves.len() < 2 {
+        return Err(NotHuman::shapeless(format!(
+            "found {} extremities, a human has five (head, two hands, two feet)",
+            leaves.len()
+        )));
+    }
     if leaves.len() < 5 {
         return Err(NotHuman::fused(format!(
             "found {} extremities, a human has five (head, two hands, two feet)",
@@ -553,5 +561,18 @@ mod tests {
             "a fused naming, worth another try: {}",
             e.message
         );
+    }
+
+    #[test]
+    fn one_extremity_is_refused_at_once_and_four_are_worth_a_retry() {
+        let (regions, topo) = topology(0.08);
+        let one = identify(&regions, 0, &[topo.head.regions[5]], true).unwrap_err();
+        assert!(one.shapeless, "{}", one.message);
+        let ends: Vec<usize> = [&topo.head, &topo.arms[0], &topo.legs[0], &topo.legs[1]]
+            .iter()
+            .map(|c| c.regions[5])
+            .collect();
+        let four = identify(&regions, 0, &ends, true).unwrap_err();
+        assert!(!four.shapeless, "{}", four.message);
     }
 }
