@@ -182,7 +182,7 @@ fn tree_path(regions: &[Region], a: usize, b: usize) -> Vec<usize> {
 /// Names the five extremities and cuts the tree into torso, head, arm and leg chains.
 ///
 /// `strict` also asks the head to end wider than the hands ([`head_ends_wide`]); the
-/// caller relaxes it when no naming passes.
+/// caller keeps a relaxed naming aside for when no strict one passes.
 pub fn identify(
     regions: &[Region],
     root: usize,
@@ -287,9 +287,12 @@ fn name_with_head(
 }
 
 /// The head's branch ends in the skull, much wider than a hand: the median radius of
-/// its last third at least 1.3 times the arms' (dev scans whole, turned, torn, noisy
-/// and sparse: 1.65 and more when named right; a raised hand named as the head, its
-/// real head fused with the arm: 0.80–1.02).
+/// its last third at least 1.3 times the arms'. The margin is thin where hands touch
+/// (on the first slicing of the dev inputs and their noisy and sparse variants, right
+/// namings go down to 1.19, a raised hand named as the head to 1.14); a right naming
+/// refused here is still kept aside by `skeleton::extract`, and the finer slicings
+/// usually pass. Net effect measured: noisy and sparse `one_arm_up` scans' worst joint
+/// 10–48 % → 2–8 %, a sparse `male_arms_forward` 1.49 → 1.74 % mean.
 pub fn head_ends_wide(regions: &[Region], topo: &Topology) -> Result<(), NotHuman> {
     let end_radius = |c: &RegionChain| {
         let tail = &c.regions[c.regions.len() * 2 / 3..];
