@@ -447,6 +447,12 @@ impl CurveSkeleton {
             &self.legs[1],
         ]
     }
+    /// Where the skull's node lies in the head chain: the straight head line is
+    /// `head.nodes[..=k]`.
+    pub fn skull_in_head(&self) -> Option<usize> {
+        let skull = self.skull?;
+        self.head.nodes.iter().position(|&i| i == skull)
+    }
     /// The chain's course: its nodes, then the points beyond them.
     pub fn chain_points(&self, c: &Chain) -> Vec<Vec3> {
         c.nodes

@@ -352,13 +352,10 @@ pub fn settle_neck(
     solid: &[bool],
     depth: &[f32],
 ) {
-    let Some(skull) = sk.skull else { return };
-    let (Some(&neck), Some(k_skull)) = (
-        sk.head.nodes.first(),
-        sk.head.nodes.iter().position(|&i| i == skull),
-    ) else {
+    let (Some(k_skull), Some(&neck)) = (sk.skull_in_head(), sk.head.nodes.first()) else {
         return;
     };
+    let skull = sk.head.nodes[k_skull];
     let (n, s) = (sk.nodes[neck].position, sk.nodes[skull].position);
     let length = (s - n).length();
     let axis = (s - n).normalize_or_zero();
@@ -803,10 +800,7 @@ pub fn build_skeleton(
     // The straight head line (neck to skull) is rigid: its points stay where they are
     // while inside the body (a solid left with a hollow in the throat would otherwise
     // scatter them).
-    let rigid: Vec<usize> = match sk
-        .skull
-        .and_then(|s| sk.head.nodes.iter().position(|&i| i == s))
-    {
+    let rigid: Vec<usize> = match sk.skull_in_head() {
         Some(k) => sk.head.nodes[1..k].to_vec(),
         None => Vec::new(),
     };

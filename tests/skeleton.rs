@@ -88,9 +88,8 @@ const MIN_INSIDE: f32 = 0.98;
 /// head (a raised arm resting against it, pulled into it). On the dev inputs the
 /// nearest is 71 %.
 fn limb_in_head(sk: &slicerig::graph::CurveSkeleton) -> Option<f32> {
-    let skull = sk.skull?;
-    let k = sk.head.nodes.iter().position(|&i| i == skull)?;
-    let radius = sk.nodes[skull].radius;
+    let k = sk.skull_in_head()?;
+    let radius = sk.nodes[sk.head.nodes[k]].radius;
     let nearest = sk
         .arms
         .iter()
