@@ -318,7 +318,7 @@ fn rig_cmd(
     let rig_seconds = t.elapsed().as_secs_f64();
     let out = out.inspect_err(|e| {
         pb.finish_and_clear();
-        debug_after_failure(common, input, e);
+        debug_after_failure(common, input, None, e);
     })?;
     let mut extra = Vec::new();
     let result = (|| {
@@ -352,15 +352,29 @@ fn rig_cmd(
 }
 
 /// With `--debug-dir`, a scan that could not be rigged still gets the pictures of its
-/// decomposition (slices, solid, centres, region tree), to see why.
-fn debug_after_failure(common: &Common, input: &Path, e: &Error) {
+/// decomposition (slices, solid, centres, region tree), to see why. `loaded` is the
+/// scan when the caller still holds it; otherwise it is read again.
+fn debug_after_failure(
+    common: &Common,
+    input: &Path,
+    loaded: Option<&slicerig::geometry::Geometry>,
+    e: &Error,
+) {
     let (Some(dir), Error::BadInput { .. }) = (&common.debug_dir, e) else {
         return;
     };
-    let Ok(g) = slicerig::io::load(input) else {
-        return;
+    let read;
+    let g = match loaded {
+        Some(g) => g,
+        None => match slicerig::io::load(input) {
+            Ok(g) => {
+                read = g;
+                &read
+            }
+            Err(_) => return,
+        },
     };
-    let pts = pipeline::slicing_points(&g);
+    let pts = pipeline::slicing_points(g);
     // The error stays the one line it is; the pictures are a best effort.
     let _ = slicerig::debug::write_failed_stages(dir, &pts, &common.params.params());
 }
@@ -376,7 +390,7 @@ fn skeleton_cmd(ui: Ui, input: &Path, output: &Path, common: &Common) -> Result<
         let read = t.elapsed().as_secs_f64();
         pb.set_message(format!("{}: slicing", file_name(input)));
         let (pts, r) = pipeline::skeleton_of(input, &g, &common.params.params())
-            .inspect_err(|e| debug_after_failure(common, input, e))?;
+            .inspect_err(|e| debug_after_failure(common, input, Some(&g), e))?;
         if let Some(dir) = &common.debug_dir {
             pb.set_message(format!("debug pictures into {}", dir.display()));
             slicerig::debug::write_skeleton_stages(dir, &pts, &r)
