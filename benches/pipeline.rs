@@ -120,6 +120,7 @@ fn main() {
         frame: OutFrame::Gltf,
         up: None,
         front: None,
+        allow_doubtful: false,
     };
     let (t, _) = best_of(5, || {
         pipeline::rig_file(&root.join("samples/mesh.obj"), &opts).expect("rig")

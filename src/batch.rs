@@ -201,11 +201,23 @@ pub struct Record {
     pub front_confidence: Option<f32>,
     /// Joint name (in the chosen naming) and confidence, in rig order.
     pub joint_confidence: Vec<(String, f32)>,
+    /// The rig's confidence from its self-check (0 to 1).
+    pub confidence: Option<f32>,
+    /// The self-checks the written rig failed (only with `--allow-doubtful`).
+    pub failed_checks: Vec<String>,
 }
 
 impl Record {
     pub fn ok(&self) -> bool {
         self.error.is_none()
+    }
+    /// "ok", "doubtful" (written with failed self-checks) or "error".
+    pub fn status(&self) -> &'static str {
+        match (self.ok(), self.failed_checks.is_empty()) {
+            (false, _) => "error",
+            (true, false) => "doubtful",
+            (true, true) => "ok",
+        }
     }
     /// 0 done, 2 bad input, 1 internal or output error.
     pub fn exit_class(&self) -> i32 {
@@ -234,7 +246,9 @@ impl Record {
         serde_json::json!({
             "input": self.input.display().to_string(),
             "output": self.output.as_ref().map(|o| o.display().to_string()),
-            "status": if self.ok() { "ok" } else { "error" },
+            "status": self.status(),
+            "confidence": self.confidence.map(|c| round(c as f64, 1e4)),
+            "failed_checks": self.failed_checks,
             "error": self.error.as_ref().map(|e| e.to_string()),
             "exit_class": self.exit_class(),
             "seconds": round(self.seconds, 1e6),
@@ -276,6 +290,8 @@ pub fn rig_one(input: &Path, output: &Path, opts: &BatchOptions) -> Record {
         timings: Vec::new(),
         front_confidence: None,
         joint_confidence: Vec::new(),
+        confidence: None,
+        failed_checks: Vec::new(),
     };
     let work = || -> Result<()> {
         check_output(input, output, opts.force)?;
@@ -301,6 +317,8 @@ pub fn rig_one(input: &Path, output: &Path, opts: &BatchOptions) -> Record {
             .iter()
             .map(|j| (opts.rig.naming.name(j.bone), j.confidence))
             .collect();
+        rec.confidence = Some(out.check.confidence);
+        rec.failed_checks = out.check.failed().map(|c| c.name.to_string()).collect();
         rec.output = Some(output.to_path_buf());
         Ok(())
     };
@@ -312,6 +330,8 @@ pub fn rig_one(input: &Path, output: &Path, opts: &BatchOptions) -> Record {
         rec.timings.clear();
         rec.joint_confidence.clear();
         rec.front_confidence = None;
+        rec.confidence = None;
+        rec.failed_checks.clear();
     }
     rec.seconds = start.elapsed().as_secs_f64();
     rec
@@ -375,6 +395,8 @@ pub fn run(
                         timings: Vec::new(),
                         front_confidence: None,
                         joint_confidence: Vec::new(),
+                        confidence: None,
+                        failed_checks: Vec::new(),
                     },
                     None => rig_one(input, output, opts),
                 };
@@ -416,9 +438,10 @@ pub fn summary_table(records: &[Record]) -> String {
         .map(|r| {
             [
                 r.input.display().to_string(),
-                if r.ok() { "ok" } else { "error" }.to_string(),
+                r.status().to_string(),
                 format!("{:.2}", r.seconds),
-                r.short_error().unwrap_or_default(),
+                r.short_error()
+                    .unwrap_or_else(|| r.failed_checks.join(", ")),
             ]
         })
         .collect();
@@ -438,10 +461,16 @@ pub fn summary_table(records: &[Record]) -> String {
         s.push('\n');
     }
     let ok = records.iter().filter(|r| r.ok()).count();
+    let doubtful = records.iter().filter(|r| r.status() == "doubtful").count();
     let bad = records.iter().filter(|r| r.exit_class() == 2).count();
     let other = records.len() - ok - bad;
     s.push_str(&format!(
-        "{ok} rigged, {bad} bad input{}, {other} other error{}\n",
+        "{ok} rigged{}, {bad} bad input{}, {other} other error{}\n",
+        if doubtful > 0 {
+            format!(" ({doubtful} doubtful)")
+        } else {
+            String::new()
+        },
         if bad == 1 { "" } else { "s" },
         if other == 1 { "" } else { "s" }
     ));

@@ -7,7 +7,7 @@
 //! extremity, so they hold in any pose).
 
 use crate::graph::{Chain, CurveSkeleton};
-use glam::Vec3;
+use glam::{Quat, Vec3};
 
 /// The bones of the rig, in hierarchy order (parents first).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -502,6 +502,7 @@ pub fn build_rig(sk: &CurveSkeleton, up: Vec3, front: Vec3, height: f32) -> Rig 
             l.root += front * (c - l.root).dot(front) + back;
         }
     }
+    symmetric_hips(&mut lgl.root, &mut lgr.root, left_dir, h);
 
     let hips = (lgl.root + lgr.root) * 0.5;
     // Spine and chest on the torso line between the hips and the neck.
@@ -584,6 +585,89 @@ pub fn build_rig(sk: &CurveSkeleton, up: Vec3, front: Vec3, height: f32) -> Rig 
     }
 }
 
+/// The hip joints lie on either side of the midline between them, at the half-width
+/// the thighs give within what pelvises measure (hip joints 0.09–0.14 of the height
+/// apart on every artist's skeleton here); each keeps its own height and depth. Thighs
+/// fused by a skirt or pressed together, or a raised knee whose axis runs across the
+/// pelvis, collapse or cross the width the thighs give; the bounds hold it.
+fn symmetric_hips(l: &mut Vec3, r: &mut Vec3, left: Vec3, h: f32) {
+    let mid = (*l + *r).dot(left) * 0.5;
+    let half = (0.5 * (*l - *r).dot(left)).clamp(0.045 * h, 0.07 * h);
+    *l += left * (mid + half - l.dot(left));
+    *r += left * (mid - half - r.dot(left));
+}
+
+/// Elbows and knees outside the body (an IK fallback bent the wrong way or too far, a
+/// chain that wandered out) are moved to the nearest point within `tol` of the body
+/// among those turned about the line from the limb's root to its end joint and
+/// straightened towards it (the pole and bend an IK solver would take, chosen by the
+/// body itself), or else to the nearest node of the limb's own chain, which lies inside.
+/// `outside(p)` is how far `p` lies outside the body.
+pub fn settle_middle_joints(
+    rig: &mut Rig,
+    sk: &CurveSkeleton,
+    outside: impl Fn(Vec3) -> f32,
+    tol: f32,
+) {
+    use Bone::*;
+    for [root, mid, end] in [
+        [LeftUpperArm, LeftLowerArm, LeftHand],
+        [RightUpperArm, RightLowerArm, RightHand],
+        [LeftUpperLeg, LeftLowerLeg, LeftFoot],
+        [RightUpperLeg, RightLowerLeg, RightFoot],
+    ] {
+        let (Some(ir), Some(im), Some(ie)) = (rig.index(root), rig.index(mid), rig.index(end))
+        else {
+            continue;
+        };
+        let (a, m, e) = (
+            rig.joints[ir].position,
+            rig.joints[im].position,
+            rig.joints[ie].position,
+        );
+        let here = outside(m);
+        if here <= tol {
+            continue;
+        }
+        let nearest_inside = |cands: &mut dyn Iterator<Item = Vec3>| {
+            cands
+                .filter(|&p| outside(p) <= tol)
+                .min_by(|p, q| (*p - m).length().total_cmp(&(*q - m).length()))
+        };
+        let axis = (e - a).normalize_or_zero();
+        let centre = a + axis * (m - a).dot(axis);
+        let radial = m - centre;
+        // Turned in 10° steps, straightened in tenths.
+        let mut turned = (-18..18).flat_map(|k| {
+            let turn = Quat::from_axis_angle(axis, (k as f32 * 10.0).to_radians());
+            (0..10).map(move |f| centre + turn * radial * (1.0 - f as f32 / 10.0))
+        });
+        let mut best = if axis == Vec3::ZERO {
+            None
+        } else {
+            nearest_inside(&mut turned)
+        };
+        if best.is_none() {
+            // The limb's chain: the arm or leg whose far end lies nearest the end joint.
+            let limbs: [(&Chain, Vec3); 2] = if matches!(mid, LeftLowerArm | RightLowerArm) {
+                [(&sk.arms[0], sk.tips[1]), (&sk.arms[1], sk.tips[2])]
+            } else {
+                [(&sk.legs[0], sk.tips[3]), (&sk.legs[1], sk.tips[4])]
+            };
+            if let Some((c, _)) = limbs
+                .iter()
+                .min_by(|x, y| (x.1 - e).length().total_cmp(&(y.1 - e).length()))
+            {
+                best = nearest_inside(&mut sk.chain_points(c).into_iter());
+            }
+        }
+        if let Some(p) = best {
+            rig.joints[im].position = p;
+            rig.joints[ir].tail = p;
+        }
+    }
+}
+
 /// The middle joint of a two-bone limb from its ends and bone lengths, bent towards
 /// `pole` (the joint lies on the line when the limb is stretched out).
 fn two_bone_middle(root: Vec3, end: Vec3, upper: f32, lower: f32, pole: Vec3) -> Vec3 {
@@ -610,7 +694,7 @@ fn closest_on(pl: &Polyline, q: Vec3) -> Option<Vec3> {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
     #[test]
@@ -658,7 +742,7 @@ mod tests {
 
     /// A standing stick skeleton 1.8 tall (y up, z front, +x left). `left_arm` is the
     /// left arm's line from the torso out; the right arm hangs free.
-    fn stick_skeleton(left_arm: &[Vec3]) -> CurveSkeleton {
+    pub(crate) fn stick_skeleton(left_arm: &[Vec3]) -> CurveSkeleton {
         use crate::graph::{Part, SkeletonNode};
         let mut nodes: Vec<SkeletonNode> = Vec::new();
         // Points every 3 cm along a polyline, as new nodes after `start` (a node).

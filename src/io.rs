@@ -62,7 +62,10 @@ pub fn validate(path: &Path, g: &Geometry) -> Result<()> {
         }
     }
     let n = g.positions.len();
-    if n < MIN_POINTS {
+    // A mesh is sampled over its faces for the skeleton: a low-poly body has few
+    // vertices but a whole surface.
+    let sampled = n >= 4 && !g.triangles.is_empty();
+    if n < MIN_POINTS && !sampled {
         let what = if n == 0 {
             "no points".to_string()
         } else {

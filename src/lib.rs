@@ -7,6 +7,7 @@
 
 pub mod batch;
 pub mod bvh;
+pub mod check;
 pub mod contact;
 pub mod debug;
 pub mod draw;

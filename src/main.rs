@@ -121,6 +121,10 @@ struct RigArgs {
     /// The direction the body faces in the input, overriding the guess.
     #[arg(long, allow_hyphen_values = true)]
     front: Option<String>,
+    /// Write a rig that fails its self-check anyway, with the failed checks in the glb's
+    /// extras, the skeleton JSON and the batch report (status "doubtful").
+    #[arg(long)]
+    allow_doubtful: bool,
 }
 
 #[derive(Args)]
@@ -188,6 +192,7 @@ impl RigArgs {
             },
             up: dir(&self.up)?,
             front: dir(&self.front)?,
+            allow_doubtful: self.allow_doubtful,
         })
     }
 }
@@ -344,6 +349,13 @@ fn rig_cmd(
     })();
     pb.finish_and_clear();
     result?;
+    if !out.check.passed() && !ui.quiet {
+        eprintln!(
+            "slicerig: warning: {}: written with failed self-checks (--allow-doubtful): {}",
+            input.display(),
+            out.check.reason()
+        );
+    }
     if ui.verbose {
         let t = batch::rig_timings(&out, rig_seconds, &extra);
         eprintln!("{}", ui.timings(input, &t, start.elapsed().as_secs_f64()));
@@ -524,6 +536,7 @@ fn inspect_cmd(input: &Path, json: bool, params: &ParamArgs) -> Result<()> {
         frame: pipeline::OutFrame::Input,
         up: None,
         front: None,
+        allow_doubtful: true,
     };
     let found = pipeline::rig_of(input, &g, &opts);
     match &found {
@@ -564,6 +577,10 @@ fn inspect_cmd(input: &Path, json: bool, params: &ParamArgs) -> Result<()> {
                 }),
             );
             obj.insert("joints".into(), rig.joints.len().into());
+            obj.insert(
+                "self_check".into(),
+                serde_json::to_value(&r.check).map_err(|e| Error::Internal(e.to_string()))?,
+            );
         }
         Err(e) => v["error"] = e.to_string().into(),
     }
@@ -617,6 +634,15 @@ fn inspect_cmd(input: &Path, json: bool, params: &ParamArgs) -> Result<()> {
                 sk.height,
                 stature,
                 stature * sk.to_metres
+            );
+            let verdict = if r.check.passed() {
+                "passes".to_string()
+            } else {
+                format!("fails: {}", r.check.reason())
+            };
+            println!(
+                "self-check  confidence {:.2}, {verdict}",
+                r.check.confidence
             );
         }
     }

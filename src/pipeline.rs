@@ -1,5 +1,6 @@
 //! The command-line jobs as library calls: scan file in, skeleton or rig out.
 
+use crate::check::{self, RigCheck};
 use crate::error::{Error, Result};
 use crate::export::{self, ExportJoint, ExportScene};
 use crate::geometry::Geometry;
@@ -85,6 +86,9 @@ pub struct RigOptions {
     pub frame: OutFrame,
     pub up: Option<Vec3>,
     pub front: Option<Vec3>,
+    /// Write a rig that fails its self-check (the failed checks go into its extras)
+    /// instead of refusing the scan.
+    pub allow_doubtful: bool,
 }
 
 pub struct RigOutput {
@@ -93,6 +97,8 @@ pub struct RigOutput {
     pub skeleton: SkeletonResult,
     /// The rig in the input frame.
     pub rig: Rig,
+    /// The self-check of the rig (every check, passed or not).
+    pub check: RigCheck,
     pub weights: skin::Weights,
 }
 
@@ -152,19 +158,23 @@ pub struct Rigged {
     pub skeleton: SkeletonResult,
     pub stature: f32,
     pub rig: Rig,
+    pub check: RigCheck,
 }
 
-/// Extracts the skeleton of a loaded scan and builds its rig (no weights); `--up` and
-/// `--front` from `opts`. Errors name the file.
-pub fn rig_of(path: &Path, geometry: &Geometry, opts: &RigOptions) -> Result<Rigged> {
-    let (pts, sk) = skeleton_of(path, geometry, &opts.params)?;
+/// The rig of one skeleton and its self-check: the body frame refined on a first rig,
+/// the joints, those outside the body settled into it, then every check.
+fn assemble(
+    geometry: &Geometry,
+    pts: &[Vec3],
+    sk: &SkeletonResult,
+    opts: &RigOptions,
+) -> (Rig, f32, RigCheck) {
     let up = opts.up.map(|u| u.normalize()).unwrap_or(sk.up);
     let front = match opts.front {
         Some(f) => (f - up * f.dot(up)).normalize_or(sk.front),
         None => (sk.front - up * sk.front.dot(up)).normalize_or(up.any_orthonormal_vector()),
     };
-    let (up, front, stature) =
-        body_frame(&pts, &sk, opts.up.map(|_| up), opts.front.map(|_| front));
+    let (up, front, stature) = body_frame(pts, sk, opts.up.map(|_| up), opts.front.map(|_| front));
     let mut rig = humanoid::build_rig(&sk.skeleton, up, front, stature);
     // Joints placed by proportion along a limb's axis can overshoot on a shape that is
     // barely human; no joint of a person lies outside the scan's bounds.
@@ -173,11 +183,53 @@ pub fn rig_of(path: &Path, geometry: &Geometry, opts: &RigOptions) -> Result<Rig
         j.position = j.position.clamp(lo, hi);
         j.tail = j.tail.clamp(lo, hi);
     }
+    let body = check::Body {
+        frame: &sk.stages.frame,
+        grid: &sk.stages.grid,
+        depth: &sk.stages.depth,
+    };
+    humanoid::settle_middle_joints(
+        &mut rig,
+        &sk.skeleton,
+        |p| body.outside_distance(p, 0.2 * stature),
+        0.01 * stature,
+    );
+    let evidence = check::Evidence {
+        skeleton: &sk.skeleton,
+        body,
+        user_up: opts.up,
+    };
+    let check = check::check_rig(&rig, &evidence);
+    (rig, stature, check)
+}
+
+/// Extracts the skeleton of a loaded scan and builds its rig (no weights); `--up` and
+/// `--front` from `opts`. A rig that fails its self-check makes the skeleton's next
+/// reading run; when none passes, the scan is refused naming the failed checks (or,
+/// with `allow_doubtful`, the first rig is returned with its failures). Errors name the
+/// file.
+pub fn rig_of(path: &Path, geometry: &Geometry, opts: &RigOptions) -> Result<Rigged> {
+    let pts = slicing_points(geometry);
+    let sk = skeleton::extract_accepted(&pts, &opts.params, &mut |sk| {
+        assemble(geometry, &pts, sk, opts).2.passed()
+    })
+    .map_err(|e| Error::bad_input(path, e.0))?;
+    let (rig, stature, check) = assemble(geometry, &pts, &sk, opts);
+    if !check.passed() && !opts.allow_doubtful {
+        return Err(Error::bad_input(
+            path,
+            format!(
+                "the rig fails its self-check: {} (--allow-doubtful writes it anyway)",
+                check.reason()
+            ),
+        ));
+    }
     Ok(Rigged {
         slicing_points: pts,
         skeleton: sk,
         stature,
         rig,
+        check,
     })
 }
 
@@ -191,6 +243,7 @@ pub fn rig_file(path: &Path, opts: &RigOptions) -> Result<RigOutput> {
         slicing_points: r.slicing_points,
         skeleton: r.skeleton,
         rig: r.rig,
+        check: r.check,
         weights,
     })
 }
@@ -275,6 +328,7 @@ pub fn write_rig_glb(
             "front": front_out.to_array(),
             "front_confidence": out.skeleton.front_confidence,
             "joint_confidence": confidences,
+            "self_check": out.check,
             "weights": "bone heat (diffusion over the surface, nearest visible bones, body parts)",
         }
     });
@@ -314,7 +368,12 @@ pub fn rig_json(out: &RigOutput, opts: &RigOptions) -> serde_json::Value {
             })
         })
         .collect();
-    serde_json::json!({ "joints": joints, "up": (r * out.rig.up).normalize_or(Vec3::Y).to_array(), "front": front.to_array() })
+    serde_json::json!({
+        "joints": joints,
+        "up": (r * out.rig.up).normalize_or(Vec3::Y).to_array(),
+        "front": front.to_array(),
+        "self_check": out.check,
+    })
 }
 
 /// Writes the rig's rest skeleton as BVH (same frame and names as the glb would have),

@@ -2,7 +2,7 @@
 //! frame out. Each step is a module of its own; this file only wires them.
 
 use crate::contact;
-use crate::graph::{self, CurveSkeleton};
+use crate::graph::{self, Chain, CurveSkeleton};
 use crate::normalize::{self, BodyFrame, Pca};
 use crate::refine::{self, RefineParams};
 use crate::regions::{self, Region};
@@ -107,6 +107,30 @@ fn oriented_pca(points: &[Vec3]) -> Pca {
 /// when no attempt gives a strict one (it may take a raised hand for a head whose own
 /// end is fused with the arm).
 pub fn extract(points: &[Vec3], params: &SkeletonParams) -> Result<SkeletonResult, SkeletonError> {
+    extract_accepted(points, params, &mut |_| true)
+}
+
+/// [`extract`], where each skeleton found is offered to `accept` (the rig's self-check)
+/// and a rejected one makes the next attempt run (finer grids, peeling, contact cuts).
+/// When every skeleton found is rejected, the first of them is returned, for the caller
+/// to report why.
+pub fn extract_accepted(
+    points: &[Vec3],
+    params: &SkeletonParams,
+    accept: &mut dyn FnMut(&SkeletonResult) -> bool,
+) -> Result<SkeletonResult, SkeletonError> {
+    let mut rejected: Option<SkeletonResult> = None;
+    // Once a skeleton was found, the attempts after it only look for a better one: their
+    // own failures no longer refuse the scan.
+    let found = std::cell::Cell::new(false);
+    let mut offer = |r: SkeletonResult| -> Option<SkeletonResult> {
+        found.set(true);
+        if accept(&r) {
+            return Some(r);
+        }
+        rejected.get_or_insert(r);
+        None
+    };
     let mut first_error = None;
     let mut fallback: Option<SkeletonResult> = None;
     // Finer grids first; then, as a last resort, peeling the body's outer cells — a
@@ -126,14 +150,17 @@ pub fn extract(points: &[Vec3], params: &SkeletonParams) -> Result<SkeletonResul
         // once: the retries are for limbs fused by contact, not for those.
         let stages = match decompose_peeled(points, &p, peel) {
             Ok(s) => s,
-            Err(e) if first_error.is_none() => return Err(e),
+            Err(e) if first_error.is_none() && !found.get() => return Err(e),
             Err(_) => continue,
         };
         // Naming the extremities is cheap and tells whether limbs may be in contact.
         let (stages, naming) = name_extremities(stages, true);
         let stages = match naming {
             Ok(topo) => match skeletonize_named(points, stages, topo, &p) {
-                Ok(r) => return Ok(r),
+                Ok(r) => match offer(r) {
+                    Some(r) => return Ok(r),
+                    None => continue,
+                },
                 Err(e) => {
                     first_error.get_or_insert(e);
                     continue;
@@ -142,7 +169,7 @@ pub fn extract(points: &[Vec3], params: &SkeletonParams) -> Result<SkeletonResul
             // A shape that is not a human's at the first try (wandering limbs, no
             // thighs) is refused at once: finer grids and cuts only part limbs that
             // touch.
-            Err(e) if e.shapeless && first_error.is_none() => {
+            Err(e) if e.shapeless && first_error.is_none() && !found.get() => {
                 return Err(SkeletonError(e.message));
             }
             Err(e) => {
@@ -186,14 +213,21 @@ pub fn extract(points: &[Vec3], params: &SkeletonParams) -> Result<SkeletonResul
         let (stages, naming) = name_extremities(stages, true);
         match naming {
             Ok(topo) => {
-                if let Ok(r) = skeletonize_named(points, stages, topo, &p) {
+                if let Some(r) = skeletonize_named(points, stages, topo, &p)
+                    .ok()
+                    .and_then(&mut offer)
+                {
                     return Ok(r);
                 }
             }
             Err(_) => keep_relaxed(points, &stages, &p, &mut fallback),
         }
     }
-    fallback.ok_or_else(|| first_error.unwrap_or_else(|| SkeletonError("no skeleton found".into())))
+    // The relaxed naming is the last reading; then the first rejected skeleton.
+    if let Some(r) = fallback.and_then(&mut offer) {
+        return Ok(r);
+    }
+    rejected.ok_or_else(|| first_error.unwrap_or_else(|| SkeletonError("no skeleton found".into())))
 }
 
 /// Keeps the skeleton of `stages` named without the head's width rule, when no other
@@ -601,11 +635,15 @@ fn facing(sk: &CurveSkeleton, up: Vec3, height: f32, grid: &Grid, solid: &[bool]
     }
     let (vals, vecs) = normalize::symmetric_eigen(cov);
     let lateral = flat(vecs[0].as_vec3()).normalize_or(up.any_orthonormal_vector());
-    let front_line = up.cross(lateral).normalize_or(up.any_orthonormal_vector());
+    let torso_line = up.cross(lateral).normalize_or(up.any_orthonormal_vector());
     let flatness = if vals[0] > 0.0 {
         (1.0 - (vals[1] / vals[0]) as f32).clamp(0.0, 1.0)
     } else {
         0.0
+    };
+    let front_line = match std::env::var("SLICERIG_FACING").as_deref() {
+        Ok("torso") => torso_line,
+        _ => front_line_of(sk, up, height, torso_line, 6.0 * flatness),
     };
     let mut vote = 0.0f32;
     for leg in &sk.legs {
@@ -620,6 +658,57 @@ fn facing(sk: &CurveSkeleton, up: Vec3, height: f32, grid: &Grid, solid: &[bool]
     let conf = ((vote.abs() / 2.0).min(1.0) * (2.0 * flatness).min(1.0)).clamp(0.0, 1.0);
     let front = if vote >= 0.0 { front_line } else { -front_line };
     (front, conf)
+}
+
+/// The front–back line from every cue that has one, each an unsigned line across `up`
+/// with a weight, averaged on the doubled angle: the torso's minor axis (`torso_line`,
+/// weighted by its flatness), each foot's direction, and the lines at right angles to
+/// the two shoulders' and the two hips' separation. A round torso (a mannequin, a
+/// stick figure) or one hidden by arms held on it no longer decides alone.
+fn front_line_of(
+    sk: &CurveSkeleton,
+    up: Vec3,
+    height: f32,
+    torso_line: Vec3,
+    torso_weight: f32,
+) -> Vec3 {
+    let e1 = up.any_orthonormal_vector();
+    let e2 = up.cross(e1);
+    let mut sum = glam::Vec2::ZERO;
+    let mut add = |line: Vec3, w: f32| {
+        let (x, y) = (line.dot(e1), line.dot(e2));
+        let l2 = x * x + y * y;
+        if l2 > 1e-12 && w > 0.0 {
+            sum += glam::Vec2::new(x * x - y * y, 2.0 * x * y) / l2 * w;
+        }
+    };
+    add(torso_line, torso_weight);
+    let flat = |v: Vec3| v - up * v.dot(up);
+    let pos = |i: usize| sk.nodes[i].position;
+    for (leg, tip) in sk.legs.iter().zip(&sk.tips[3..5]) {
+        let pts = sk.chain_points(leg);
+        let tip_h = tip.dot(up);
+        if let Some(ankle) = pts.iter().rev().find(|p| p.dot(up) - tip_h > 0.07 * height) {
+            let foot = flat(*tip - *ankle);
+            if foot.length() > 0.04 * height {
+                add(foot, 1.0);
+            }
+        }
+    }
+    let starts = |c: &[Chain; 2]| Some((pos(*c[0].nodes.first()?), pos(*c[1].nodes.first()?)));
+    for (pair, min_apart) in [(starts(&sk.arms), 0.12), (starts(&sk.legs), 0.05)] {
+        if let Some((a, b)) = pair {
+            let lateral = flat(a - b);
+            if lateral.length() > min_apart * height {
+                add(up.cross(lateral), 1.0);
+            }
+        }
+    }
+    if sum.length() < 1e-6 {
+        return torso_line;
+    }
+    let angle = 0.5 * sum.y.atan2(sum.x);
+    (e1 * angle.cos() + e2 * angle.sin()).normalize_or(torso_line)
 }
 
 #[cfg(test)]

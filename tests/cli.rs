@@ -332,3 +332,107 @@ fn a_refused_scan_still_draws_its_decomposition() {
         assert!(png.starts_with(b"\x89PNG"), "{f} missing or not a PNG");
     }
 }
+
+/// Points on the surface of capsules (segment ends and radius), `per` per capsule.
+fn capsules(parts: &[([f32; 3], [f32; 3], f32)], per: usize, seed: u64) -> Vec<[f32; 3]> {
+    let mut s = seed;
+    let mut pts = Vec::new();
+    for &(a, b, r) in parts {
+        for _ in 0..per {
+            let t = lcg(&mut s);
+            // A direction uniform on the sphere, pushed out from the axis point.
+            let (z, phi) = (2.0 * lcg(&mut s) - 1.0, std::f32::consts::TAU * lcg(&mut s));
+            let q = (1.0 - z * z).sqrt();
+            let d = [q * phi.cos(), q * phi.sin(), z];
+            pts.push(std::array::from_fn(|k| a[k] + (b[k] - a[k]) * t + r * d[k]));
+        }
+    }
+    pts
+}
+
+/// A four-legged animal has five extremities but no human's shape: the self-check
+/// refuses its rig, naming the check; `--allow-doubtful` writes it with the failed
+/// checks in the skeleton JSON and the glb's extras.
+#[test]
+fn a_quadruped_is_refused_by_the_self_check_unless_allowed() {
+    let d = tmpdir("quadruped");
+    let mut parts = vec![
+        ([-0.5, 0.75, 0.0], [0.5, 0.75, 0.0], 0.17),
+        ([0.5, 0.75, 0.0], [0.72, 1.05, 0.0], 0.08),
+        ([0.72, 1.05, 0.0], [0.95, 1.02, 0.0], 0.1),
+    ];
+    for x in [-0.42f32, 0.42] {
+        for z in [-0.11f32, 0.11] {
+            parts.push(([x, 0.7, z], [x, 0.03, z], 0.055));
+        }
+    }
+    let input = d.join("dog.ply");
+    write_ply_xyz(&input, &capsules(&parts, 8000, 5));
+    let out = d.join("dog.glb");
+    let (code, err) = rig(&input, &out, &[]);
+    assert_eq!(code, 2, "{err}");
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert!(err.contains("dog.ply"), "{err}");
+    assert!(!out.exists());
+    if !err.contains("self-check") {
+        // Refused before a rig was built (no human limb structure): also right, but
+        // then there is nothing for --allow-doubtful to write.
+        assert!(err.contains("human"), "{err}");
+        return;
+    }
+    let json = d.join("dog.json");
+    let (code, err) = rig(
+        &input,
+        &out,
+        &[
+            "--allow-doubtful",
+            "--skeleton-json",
+            json.to_str().expect("utf-8"),
+        ],
+    );
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap_or_default())
+            .expect("skeleton json");
+    let failed: Vec<&str> = v["self_check"]["checks"]
+        .as_array()
+        .map(|a| {
+            a.iter()
+                .filter(|c| c["passed"] == false)
+                .filter_map(|c| c["name"].as_str())
+                .collect()
+        })
+        .unwrap_or_default();
+    assert!(!failed.is_empty(), "{v}");
+    assert!(err.contains(failed[0]), "{err} does not name {failed:?}");
+    let glb = std::fs::read(&out).unwrap_or_default();
+    let text = String::from_utf8_lossy(&glb);
+    assert!(text.contains("self_check") && text.contains(failed[0]));
+}
+
+/// The sample scan passes every check with a high confidence.
+#[test]
+fn the_sample_passes_its_self_check() {
+    let d = tmpdir("sample-check");
+    let out = d.join("scan.glb");
+    let json = d.join("scan.json");
+    let (code, err) = rig(
+        &samples().join("scan.ply"),
+        &out,
+        &["--skeleton-json", json.to_str().expect("utf-8")],
+    );
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap_or_default())
+            .expect("skeleton json");
+    let checks = v["self_check"]["checks"]
+        .as_array()
+        .cloned()
+        .unwrap_or_default();
+    assert!(checks.len() >= 8, "{v}");
+    assert!(checks.iter().all(|c| c["passed"] == true), "{v}");
+    assert!(
+        v["self_check"]["confidence"].as_f64().unwrap_or(0.0) > 0.5,
+        "{v}"
+    );
+}

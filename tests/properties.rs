@@ -7,6 +7,7 @@
 use glam::{EulerRot, Quat, Vec3};
 use proptest::prelude::*;
 use proptest::strategy::ValueTree;
+use slicerig::humanoid::Bone;
 use slicerig::pipeline::{self, OutFrame, RigOptions};
 use slicerig::skeleton::{self, SkeletonParams};
 use std::path::PathBuf;
@@ -165,6 +166,23 @@ fn human() -> impl Strategy<Value = Human> {
 
 impl Human {
     fn points(&self) -> Vec<Vec3> {
+        let (parts, _) = self.parts();
+        let mut rng = Rng(self.seed);
+        let mut pts = union_surface(&parts, self.points, &mut rng);
+        for p in &mut pts {
+            *p += rng.unit() * self.noise * rng.next();
+        }
+        pts
+    }
+
+    /// Where the shoulders, elbows, hips and knees are (+x is the figure's left).
+    fn truth(&self) -> Vec<(Bone, Vec3)> {
+        self.parts().1
+    }
+
+    /// The capsules, and the joints where they meet.
+    fn parts(&self) -> (Vec<Capsule>, Vec<(Bone, Vec3)>) {
+        let mut truth = Vec::new();
         let t = self.thickness;
         let mut parts = vec![
             Capsule {
@@ -190,6 +208,13 @@ impl Human {
             let elbow = shoulder + upper * 0.3;
             let fore = (upper + Vec3::Z * self.elbow).normalize();
             let hand = elbow + fore * 0.3;
+            let [ua, la] = if side > 0.0 {
+                [Bone::LeftUpperArm, Bone::LeftLowerArm]
+            } else {
+                [Bone::RightUpperArm, Bone::RightLowerArm]
+            };
+            truth.push((ua, shoulder));
+            truth.push((la, elbow));
             parts.push(Capsule {
                 a: shoulder,
                 b: elbow,
@@ -205,6 +230,13 @@ impl Human {
             let thigh = Vec3::new(side * self.leg_out.sin(), -self.leg_out.cos(), 0.0);
             let knee = hip + (thigh + Vec3::Z * self.knee).normalize() * 0.44;
             let ankle = Vec3::new(knee.x + side * 0.02, 0.08, knee.z - 0.02);
+            let [ul, ll] = if side > 0.0 {
+                [Bone::LeftUpperLeg, Bone::LeftLowerLeg]
+            } else {
+                [Bone::RightUpperLeg, Bone::RightLowerLeg]
+            };
+            truth.push((ul, hip));
+            truth.push((ll, knee));
             parts.push(Capsule {
                 a: hip,
                 b: knee,
@@ -221,12 +253,7 @@ impl Human {
                 r: 0.04 * t,
             });
         }
-        let mut rng = Rng(self.seed);
-        let mut pts = union_surface(&parts, self.points, &mut rng);
-        for p in &mut pts {
-            *p += rng.unit() * self.noise * rng.next();
-        }
-        pts
+        (parts, truth)
     }
 }
 
@@ -345,6 +372,7 @@ fn check(pts: &[Vec3], tag: &str) -> Result<bool, TestCaseError> {
         frame: OutFrame::Input,
         up: None,
         front: None,
+        allow_doubtful: false,
     };
     let rigged = pipeline::rig_file(&path, &opts);
     let _ = std::fs::remove_file(&path);
@@ -370,14 +398,18 @@ fn check(pts: &[Vec3], tag: &str) -> Result<bool, TestCaseError> {
         }
     }
     // The same points from a file: the same verdict (io only refuses what extract
-    // cannot use either: fewer than 100 points, non-finite ones).
-    prop_assert_eq!(
-        extracted.is_ok(),
-        rigged.is_ok(),
+    // cannot use either: fewer than 100 points, non-finite ones), except that a rig may
+    // still fail its self-check.
+    let verdicts = format!(
         "extract {:?} but rig_file {:?}",
         extracted.as_ref().err(),
         rigged.as_ref().err().map(|e| e.to_string())
     );
+    match (&extracted, &rigged) {
+        (Ok(_), Ok(_)) | (Err(_), Err(_)) => {}
+        (Ok(_), Err(e)) => prop_assert!(e.to_string().contains("self-check"), "{}", verdicts),
+        (Err(_), Ok(_)) => prop_assert!(false, "{}", verdicts),
+    }
     if let Ok(out) = &rigged {
         prop_assert!(!out.rig.joints.is_empty());
         for j in &out.rig.joints {
@@ -419,6 +451,41 @@ fn check(pts: &[Vec3], tag: &str) -> Result<bool, TestCaseError> {
     Ok(rigged.is_ok())
 }
 
+/// No silent failure: a stick human's rig, once written, has its shoulders, elbows,
+/// hips and knees within 15 % of the height of where the capsules put them (left and
+/// right as the figure has them). Returns whether it was rigged; a refusal is no
+/// failure here, a wrong rig is.
+fn rigged_right(h: &Human, place: &Placement, tag: &str) -> Result<bool, TestCaseError> {
+    let mut pts = h.points();
+    place.apply(&mut pts);
+    let path = scratch_file(tag);
+    write_ply(&path, &pts);
+    let opts = RigOptions {
+        params: SkeletonParams::default(),
+        naming: slicerig::humanoid::Naming::Vrm,
+        frame: OutFrame::Input,
+        up: None,
+        front: None,
+        allow_doubtful: false,
+    };
+    let rigged = pipeline::rig_of(&path, &slicerig::io::load(&path).expect("load"), &opts);
+    let _ = std::fs::remove_file(&path);
+    let Ok(r) = rigged else { return Ok(false) };
+    let tolerance = 0.15 * 1.7 * place.scale;
+    for (bone, mut at) in h.truth() {
+        place.apply(std::slice::from_mut(&mut at));
+        let j = r.rig.get(bone).map(|j| j.position);
+        let off = j.map_or(f32::INFINITY, |p| (p - at).length());
+        prop_assert!(
+            off <= tolerance,
+            "{bone:?} {:.1} % of the height off (confidence {:.2})",
+            100.0 * off / (1.7 * place.scale),
+            r.check.confidence
+        );
+    }
+    Ok(true)
+}
+
 /// A fixed seed and no regression files: CI runs the same cases every time, so a
 /// failure is a change in the code, not in the dice.
 fn config(cases: u32) -> ProptestConfig {
@@ -438,6 +505,11 @@ proptest! {
         let mut pts = h.points();
         place.apply(&mut pts);
         check(&pts, "human")?;
+    }
+
+    #[test]
+    fn stick_humans_are_rigged_right_or_refused(h in human(), place in placement()) {
+        rigged_right(&h, &place, "right")?;
     }
 
     #[test]

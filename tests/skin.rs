@@ -13,6 +13,7 @@ fn options() -> RigOptions {
         frame: OutFrame::Input,
         up: None,
         front: None,
+        allow_doubtful: false,
     }
 }
 

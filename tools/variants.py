@@ -164,7 +164,9 @@ def main():
         move = rng.uniform(-5.0, 5.0, size=3)
         scale = 1000.0 if i % 2 else 1.0
         turn = lambda p: (p @ rot.T + move) * scale
-        write_case(os.path.join(args.out, "turned"), case, turn(pts), gt,
+        # Directions turn with the body (they do not move or scale).
+        dirs = {k: (np.array(gt[k]) @ rot.T).tolist() for k in ("up", "front")}
+        write_case(os.path.join(args.out, "turned"), case, turn(pts), dict(gt, **dirs),
                    {k: turn(v) for k, v in joints.items()}, scale)
 
         keep = np.ones(len(pts), dtype=bool)

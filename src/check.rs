@@ -1,0 +1,507 @@
+//! The rig's self-check: every rig is measured against what any human body obeys before
+//! anything is written, and a rig that fails a check is retried with another reading of
+//! the scan or refused with the check's name. Plain data in (the rig, its curve
+//! skeleton, the body's solid), a [`RigCheck`] out.
+//!
+//! Each check is independent of the rule that placed the joints where it can be: the
+//! solid comes from the points, the chain lengths and radii from the skeleton, so a
+//! joint placed by proportion on the wrong limb still fails.
+
+use crate::graph::{Chain, CurveSkeleton};
+use crate::humanoid::{Bone, Rig};
+use crate::normalize::BodyFrame;
+use crate::voxel::Grid;
+use glam::{IVec3, Vec3};
+
+/// The body's solid, for inside tests in the input frame.
+#[derive(Clone, Copy)]
+pub struct Body<'a> {
+    pub frame: &'a BodyFrame,
+    pub grid: &'a Grid,
+    /// Depth of each cell (0 outside the body).
+    pub depth: &'a [f32],
+}
+
+impl Body<'_> {
+    /// How far `p` (input frame) lies outside the solid, in input units: 0 inside,
+    /// `reach` when no solid cell is that near.
+    pub fn outside_distance(&self, p: Vec3, reach: f32) -> f32 {
+        let q = self.frame.to_local(p);
+        let size = self.grid.size;
+        let c = ((q - self.grid.origin) / size).floor();
+        if !c.is_finite() {
+            return reach;
+        }
+        let c = c.as_ivec3();
+        if self.grid.contains(c) && self.depth[self.grid.index(c)] > 0.0 {
+            return 0.0;
+        }
+        let r = (reach / size).ceil().clamp(1.0, 64.0) as i32;
+        let mut best = reach;
+        for dz in -r..=r {
+            for dy in -r..=r {
+                for dx in -r..=r {
+                    let m = c + IVec3::new(dx, dy, dz);
+                    if !self.grid.contains(m) || self.depth[self.grid.index(m)] <= 0.0 {
+                        continue;
+                    }
+                    best = best.min((self.grid.centre(m) - q).length());
+                }
+            }
+        }
+        best
+    }
+}
+
+/// One named check: its measured value against its limit.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Check {
+    pub name: &'static str,
+    pub passed: bool,
+    /// The measured value, in the unit `limit` has.
+    pub value: f32,
+    pub limit: f32,
+    /// 0 (at or past the limit) to 1 (where a plain standing body is).
+    pub score: f32,
+    /// What was measured, in a few words (which joint, which limb).
+    pub detail: String,
+}
+
+/// Every check of one rig and the confidence they give it.
+#[derive(Clone, Debug, Default, serde::Serialize)]
+pub struct RigCheck {
+    pub checks: Vec<Check>,
+    /// 0 to 1: the weakest check's score.
+    pub confidence: f32,
+}
+
+impl RigCheck {
+    pub fn passed(&self) -> bool {
+        self.checks.iter().all(|c| c.passed)
+    }
+    pub fn failed(&self) -> impl Iterator<Item = &Check> {
+        self.checks.iter().filter(|c| !c.passed)
+    }
+    /// The failed checks in one line: "name (detail), name (detail)".
+    pub fn reason(&self) -> String {
+        self.failed()
+            .map(|c| format!("{} ({})", c.name, c.detail))
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+}
+
+/// A check that passes while `value >= limit`; `good` is where a plain body scores 1.
+fn at_least(name: &'static str, value: f32, limit: f32, good: f32, detail: String) -> Check {
+    let score = ((value - limit) / (good - limit)).clamp(0.0, 1.0);
+    Check {
+        name,
+        passed: value >= limit,
+        value,
+        limit,
+        score: if value.is_finite() { score } else { 0.0 },
+        detail,
+    }
+}
+
+/// A check that passes while `value <= limit`.
+fn at_most(name: &'static str, value: f32, limit: f32, good: f32, detail: String) -> Check {
+    let mut c = at_least(name, -value, -limit, -good, detail);
+    c.value = value;
+    c.limit = limit;
+    c
+}
+
+/// Length of a chain from its first node to its tip, through its points beyond.
+fn chain_length(sk: &CurveSkeleton, c: &Chain, tip: Vec3) -> f32 {
+    let mut pts = sk.chain_points(c);
+    pts.extend(c.beyond.iter().copied());
+    pts.push(tip);
+    pts.windows(2).map(|w| (w[1] - w[0]).length()).sum()
+}
+
+/// Median body radius over the inner half of a chain (upper arm, thigh).
+fn root_radius(sk: &CurveSkeleton, c: &Chain) -> f32 {
+    let n = c.nodes.len().div_ceil(2).max(1);
+    let mut r: Vec<f32> = c
+        .nodes
+        .iter()
+        .take(n)
+        .map(|&i| sk.nodes[i].radius)
+        .collect();
+    if r.is_empty() {
+        return 0.0;
+    }
+    r.sort_by(f32::total_cmp);
+    r[r.len() / 2]
+}
+
+/// What the checks need besides the rig.
+pub struct Evidence<'a> {
+    pub skeleton: &'a CurveSkeleton,
+    pub body: Body<'a>,
+    /// The up the user gave (`--up`), if any.
+    pub user_up: Option<Vec3>,
+}
+
+/// Measures the rig against the body. Limits are set well outside what the dev bodies,
+/// their variations and the bodies of other artists measure (see the README's table),
+/// so that a check fails only where a joint is far off.
+pub fn check_rig(rig: &Rig, ev: &Evidence) -> RigCheck {
+    let h = rig.height.max(f32::MIN_POSITIVE);
+    let pos = |b: Bone| rig.get(b).map_or(Vec3::NAN, |j| j.position);
+    let left = rig.up.cross(rig.front).normalize_or(Vec3::X);
+    let hp = pos(Bone::Hips);
+    let mut checks = Vec::new();
+
+    // Every joint inside the body, within a tolerance for thin parts and the grid.
+    let reach = 0.2 * h;
+    let (worst_joint, worst_out) = rig
+        .joints
+        .iter()
+        .map(|j| (j.bone, ev.body.outside_distance(j.position, reach)))
+        .max_by(|a, b| a.1.total_cmp(&b.1))
+        .unwrap_or((Bone::Hips, 0.0));
+    checks.push(at_most(
+        "joints_inside",
+        worst_out / h,
+        0.04,
+        0.01,
+        format!(
+            "{} {:.1} % of height outside",
+            worst_joint.vrm(),
+            100.0 * worst_out / h
+        ),
+    ));
+
+    // Bones inside: the share of each bone's length more than 3 % of height outside.
+    let (worst_bone, worst_share) = rig
+        .joints
+        .iter()
+        .filter_map(|j| {
+            j.parent
+                .map(|p| (j.bone, rig.joints[p].position, j.position))
+        })
+        .map(|(b, a, c)| {
+            let n = 12;
+            let out = (0..=n)
+                .filter(|&k| {
+                    let p = a.lerp(c, k as f32 / n as f32);
+                    ev.body.outside_distance(p, 0.05 * h) > 0.03 * h
+                })
+                .count();
+            (b, out as f32 / (n + 1) as f32)
+        })
+        .max_by(|a, b| a.1.total_cmp(&b.1))
+        .unwrap_or((Bone::Hips, 0.0));
+    checks.push(at_most(
+        "bones_inside",
+        worst_share,
+        0.25,
+        0.0,
+        format!(
+            "the bone to {} {:.0} % outside",
+            worst_bone.vrm(),
+            100.0 * worst_share
+        ),
+    ));
+
+    // The hip joints: the left one on the left, both under the skeleton's torso line
+    // (its lower third), not beside it.
+    let sk = ev.skeleton;
+    let torso = sk.chain_points(&sk.torso);
+    let mut lower: Vec<f32> = torso
+        .iter()
+        .take(torso.len().div_ceil(3))
+        .map(|p| p.dot(left))
+        .collect();
+    lower.sort_by(f32::total_cmp);
+    let (hl, hr) = (pos(Bone::LeftUpperLeg), pos(Bone::RightUpperLeg));
+    let hips_apart = (hl - hr).dot(left) / h;
+    checks.push(at_least(
+        "hips_apart",
+        hips_apart,
+        0.03,
+        0.09,
+        format!(
+            "the left hip {:.1} % of height left of the right",
+            100.0 * hips_apart
+        ),
+    ));
+    let midline = lower.get(lower.len() / 2).copied().unwrap_or(hp.dot(left));
+    let off = ((hl + hr).dot(left) * 0.5 - midline).abs() / h;
+    checks.push(at_most(
+        "hips_under_the_torso",
+        off,
+        0.08,
+        0.01,
+        format!(
+            "the hips {:.1} % of height beside the torso line",
+            100.0 * off
+        ),
+    ));
+    let apart = |l: Bone, r: Bone, mid: f32| {
+        let (a, b) = (pos(l).dot(left) - mid, mid - pos(r).dot(left));
+        a.min(b) / h
+    };
+    let neck_mid = pos(Bone::Neck).dot(left);
+    let shoulders = apart(Bone::LeftUpperArm, Bone::RightUpperArm, neck_mid);
+    checks.push(at_least(
+        "shoulders_on_their_sides",
+        shoulders,
+        0.04,
+        0.08,
+        format!(
+            "a shoulder joint {:.1} % of height from the midline",
+            100.0 * shoulders
+        ),
+    ));
+
+    // The spine runs away from the hips: spine, chest, neck, head each farther.
+    let order = [Bone::Spine, Bone::Chest, Bone::Neck, Bone::Head]
+        .windows(2)
+        .map(|w| ((pos(w[1]) - hp).length() - (pos(w[0]) - hp).length()) / h)
+        .fold(f32::INFINITY, f32::min);
+    checks.push(at_least(
+        "spine_runs_to_the_head",
+        order,
+        0.0,
+        0.04,
+        format!("a spine step of {:.1} % of height", 100.0 * order),
+    ));
+
+    // Limbs by the skeleton's own lengths and widths, not the joints placed from them.
+    let arm_len = |i: usize| chain_length(sk, &sk.arms[i], sk.tips[1 + i]);
+    let leg_len = |i: usize| chain_length(sk, &sk.legs[i], sk.tips[3 + i]);
+    let (a0, a1, l0, l1) = (arm_len(0), arm_len(1), leg_len(0), leg_len(1));
+    let legs_alike = l0.min(l1) / l0.max(l1).max(f32::MIN_POSITIVE);
+    checks.push(at_least(
+        "legs_alike",
+        legs_alike,
+        0.55,
+        0.9,
+        format!("the shorter leg {:.0} % of the longer", 100.0 * legs_alike),
+    ));
+    let arms_to_legs = a0.max(a1) / l0.max(l1).max(f32::MIN_POSITIVE);
+    checks.push(at_most(
+        "arms_shorter_than_legs",
+        arms_to_legs,
+        1.4,
+        0.95,
+        format!(
+            "the longer arm {:.0} % of the longer leg",
+            100.0 * arms_to_legs
+        ),
+    ));
+    // The torso, crotch to neck, is shorter than a leg (0.41–0.90 of the longer leg on
+    // every right rig here); a quadruped's body is longer than its legs.
+    let neck_end = sk
+        .chain_points(&sk.head)
+        .first()
+        .copied()
+        .unwrap_or(sk.tips[0]);
+    let torso_to_legs = chain_length(sk, &sk.torso, neck_end) / l0.max(l1).max(f32::MIN_POSITIVE);
+    checks.push(at_most(
+        "torso_shorter_than_legs",
+        torso_to_legs,
+        1.0,
+        0.7,
+        format!("the torso {:.0} % of the longer leg", 100.0 * torso_to_legs),
+    ));
+    let thick = (root_radius(sk, &sk.legs[0]) + root_radius(sk, &sk.legs[1]))
+        / (root_radius(sk, &sk.arms[0]) + root_radius(sk, &sk.arms[1])).max(f32::MIN_POSITIVE);
+    checks.push(at_least(
+        "thighs_thicker_than_arms",
+        thick,
+        1.0,
+        1.4,
+        format!("thighs {:.2}× as thick as the upper arms", thick),
+    ));
+
+    // With `--up` given, the head is at its top end.
+    if let Some(u) = ev.user_up {
+        let u = u.normalize_or(rig.up);
+        let rise = (pos(Bone::Head) - hp).dot(u) / h;
+        checks.push(at_least(
+            "head_up_as_given",
+            rise,
+            0.1,
+            0.3,
+            format!(
+                "the head {:.0} % of height above the hips along --up",
+                100.0 * rise
+            ),
+        ));
+    }
+
+    let confidence = checks.iter().map(|c| c.score).fold(1.0f32, f32::min);
+    RigCheck { checks, confidence }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn scores_run_from_limit_to_good() {
+        let c = at_least("x", 0.5, 0.0, 1.0, String::new());
+        assert!(c.passed);
+        assert!((c.score - 0.5).abs() < 1e-6);
+        let c = at_most("y", 2.0, 1.0, 0.0, String::new());
+        assert!(!c.passed);
+        assert_eq!(c.score, 0.0);
+        assert_eq!(c.value, 2.0);
+        let c = at_most("z", 0.25, 1.0, 0.0, String::new());
+        assert!(c.passed);
+        assert!((c.score - 0.75).abs() < 1e-6);
+    }
+
+    /// The stick figure of the humanoid tests with a solid of 6 cm around every edge,
+    /// and its rig (1.8 tall, y up, z front, +x left).
+    fn stick_body() -> (CurveSkeleton, Grid, Vec<f32>, Rig) {
+        let v = Vec3::new;
+        let free = [
+            v(0.0, 1.5, 0.0),
+            v(0.18, 1.42, 0.0),
+            v(0.24, 1.12, 0.0),
+            v(0.27, 0.85, 0.02),
+        ];
+        let mut sk = crate::humanoid::tests::stick_skeleton(&free);
+        // Thighs thicker than arms, as on a person.
+        for n in &mut sk.nodes {
+            if n.part == crate::graph::Part::Leg {
+                n.radius = 0.07;
+            }
+        }
+        let grid = Grid::covering(v(-0.5, -0.1, -0.4), v(0.5, 1.9, 0.4), 0.02);
+        let segments: Vec<[Vec3; 2]> = sk
+            .edges
+            .iter()
+            .map(|e| [sk.nodes[e[0]].position, sk.nodes[e[1]].position])
+            .collect();
+        let depth = (0..grid.len())
+            .map(|i| {
+                let c = grid.centre(grid.cell(i));
+                let near = segments.iter().any(|[a, b]| {
+                    (crate::geometry::closest_on_segment(c, *a, *b) - c).length() < 0.06
+                });
+                if near {
+                    1.0
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        let rig = crate::humanoid::build_rig(&sk, Vec3::Y, Vec3::Z, 1.8);
+        (sk, grid, depth, rig)
+    }
+
+    fn run(
+        sk: &CurveSkeleton,
+        grid: &Grid,
+        depth: &[f32],
+        rig: &Rig,
+        up: Option<Vec3>,
+    ) -> RigCheck {
+        let frame = BodyFrame {
+            origin: Vec3::ZERO,
+            rotation: glam::Mat3::IDENTITY,
+        };
+        let ev = Evidence {
+            skeleton: sk,
+            body: Body {
+                frame: &frame,
+                grid,
+                depth,
+            },
+            user_up: up,
+        };
+        check_rig(rig, &ev)
+    }
+
+    #[test]
+    fn a_plain_rig_passes_and_a_broken_one_names_its_check() {
+        let (sk, grid, depth, rig) = stick_body();
+        let ok = run(&sk, &grid, &depth, &rig, Some(Vec3::Y));
+        assert!(ok.passed(), "{}", ok.reason());
+        assert!(ok.confidence > 0.3, "{}", ok.confidence);
+
+        // Hip joints crossed: the left one on the right.
+        let mut crossed = rig.clone();
+        let (l, r) = (
+            crossed.index(Bone::LeftUpperLeg).unwrap_or(0),
+            crossed.index(Bone::RightUpperLeg).unwrap_or(0),
+        );
+        let (pl, pr) = (crossed.joints[l].position, crossed.joints[r].position);
+        crossed.joints[l].position = pr;
+        crossed.joints[r].position = pl;
+        let c = run(&sk, &grid, &depth, &crossed, None);
+        assert!(!c.passed());
+        assert!(c.reason().contains("hips_apart"), "{}", c.reason());
+        assert_eq!(c.confidence, 0.0);
+
+        // Upside down for the user's up.
+        let c = run(&sk, &grid, &depth, &rig, Some(-Vec3::Y));
+        assert!(c.reason().contains("head_up_as_given"), "{}", c.reason());
+    }
+
+    #[test]
+    fn an_elbow_behind_the_back_fails_and_is_settled_into_the_arm() {
+        let (sk, grid, depth, rig) = stick_body();
+        let mut bent = rig.clone();
+        let e = bent.index(Bone::LeftLowerArm).unwrap_or(0);
+        bent.joints[e].position += Vec3::new(0.0, 0.0, -0.25);
+        let c = run(&sk, &grid, &depth, &bent, None);
+        assert!(c.reason().contains("joints_inside"), "{}", c.reason());
+        let frame = BodyFrame {
+            origin: Vec3::ZERO,
+            rotation: glam::Mat3::IDENTITY,
+        };
+        let body = Body {
+            frame: &frame,
+            grid: &grid,
+            depth: &depth,
+        };
+        crate::humanoid::settle_middle_joints(
+            &mut bent,
+            &sk,
+            |p| body.outside_distance(p, 0.4),
+            0.02,
+        );
+        let c = run(&sk, &grid, &depth, &bent, None);
+        assert!(c.passed(), "{}", c.reason());
+        let moved = bent.joints[e].position;
+        assert!(
+            (moved - rig.joints[e].position).length() < 0.1,
+            "elbow at {moved}"
+        );
+    }
+
+    #[test]
+    fn outside_distance_of_a_box() {
+        let frame = BodyFrame {
+            origin: Vec3::ZERO,
+            rotation: glam::Mat3::IDENTITY,
+        };
+        let grid = Grid::covering(Vec3::ZERO, Vec3::splat(1.0), 0.1);
+        let depth: Vec<f32> = (0..grid.len())
+            .map(|i| {
+                let c = grid.centre(grid.cell(i));
+                if c.cmpge(Vec3::splat(0.2)).all() && c.cmple(Vec3::splat(0.8)).all() {
+                    1.0
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        let body = Body {
+            frame: &frame,
+            grid: &grid,
+            depth: &depth,
+        };
+        assert_eq!(body.outside_distance(Vec3::splat(0.5), 1.0), 0.0);
+        let d = body.outside_distance(Vec3::new(0.5, 0.5, 1.1), 1.0);
+        assert!((0.25..0.4).contains(&d), "{d}");
+        assert_eq!(body.outside_distance(Vec3::new(9.0, 9.0, 9.0), 0.5), 0.5);
+    }
+}
