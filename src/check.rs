@@ -142,6 +142,8 @@ pub struct Evidence<'a> {
     pub body: Body<'a>,
     /// The up the user gave (`--up`), if any.
     pub user_up: Option<Vec3>,
+    /// How many points the skeleton was extracted from.
+    pub points: usize,
 }
 
 /// Measures the rig against the body. Limits are set well outside what the dev bodies,
@@ -334,6 +336,24 @@ pub fn check_rig(rig: &Rig, ev: &Evidence) -> RigCheck {
         ));
     }
 
+    // Points per cell of the body's outer layer: a sparse cloud places joints less
+    // surely (at 15,000 points a hip can be 10 % off), which only the confidence says.
+    let shell = ev
+        .body
+        .depth
+        .iter()
+        .filter(|&&d| d > 0.0 && d < 1.5)
+        .count()
+        .max(1);
+    let density = ev.points as f32 / shell as f32;
+    checks.push(at_least(
+        "point_density",
+        density,
+        0.0,
+        3.0,
+        format!("{density:.1} points per surface cell (confidence only)"),
+    ));
+
     let confidence = checks.iter().map(|c| c.score).fold(1.0f32, f32::min);
     RigCheck { checks, confidence }
 }
@@ -415,6 +435,7 @@ mod tests {
                 depth,
             },
             user_up: up,
+            points: 100_000,
         };
         check_rig(rig, &ev)
     }

@@ -188,6 +188,7 @@ pub fn identify(
     root: usize,
     leaves: &[usize],
     strict: bool,
+    up: Option<Vec3>,
 ) -> Result<Topology, NotHuman> {
     // One extremity or none is a blob (a sphere), not limbs in contact: contacts hide
     // a hand or a leg, never all four limbs and the head's end.
@@ -208,6 +209,16 @@ pub fn identify(
     // wider than the arms, legs are wider than arms).
     let mut order: Vec<usize> = leaves.to_vec();
     order.sort_by(|a, b| regions[*a].min_height.total_cmp(&regions[*b].min_height));
+    // With the body's up given (`--up`), the highest extremity is tried first: a head
+    // taken at the wrong end is then named right, or refused, never kept.
+    if let Some(u) = up {
+        order.sort_by(|a, b| {
+            regions[*b]
+                .centre
+                .dot(u)
+                .total_cmp(&regions[*a].centre.dot(u))
+        });
+    }
     let mut first_error: Option<NotHuman> = None;
     let mut all_shapeless = true;
     for &head in &order {
@@ -575,13 +586,13 @@ mod tests {
     #[test]
     fn one_extremity_is_refused_at_once_and_four_are_worth_a_retry() {
         let (regions, topo) = topology(0.08);
-        let one = identify(&regions, 0, &[topo.head.regions[5]], true).unwrap_err();
+        let one = identify(&regions, 0, &[topo.head.regions[5]], true, None).unwrap_err();
         assert!(one.shapeless, "{}", one.message);
         let ends: Vec<usize> = [&topo.head, &topo.arms[0], &topo.legs[0], &topo.legs[1]]
             .iter()
             .map(|c| c.regions[5])
             .collect();
-        let four = identify(&regions, 0, &ends, true).unwrap_err();
+        let four = identify(&regions, 0, &ends, true, None).unwrap_err();
         assert!(!four.shapeless, "{}", four.message);
     }
 }

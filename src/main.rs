@@ -164,6 +164,7 @@ impl ParamArgs {
             grid_cells: self.grid_cells.clamp(16, 1024),
             search_step: self.search_step.clamp(1e-4, 1.0),
             interpolation_points: self.interpolation_points.min(100),
+            up: None,
         }
     }
 }
@@ -178,8 +179,9 @@ impl RigArgs {
                 .transpose()
                 .map_err(|m| Error::bad_input(blame, m))
         };
+        let up = dir(&self.up)?;
         Ok(RigOptions {
-            params,
+            params: SkeletonParams { up, ..params },
             naming: match self.naming {
                 NamingArg::Vrm => Naming::Vrm,
                 NamingArg::Mixamo => Naming::Mixamo { prefix: false },
@@ -190,7 +192,7 @@ impl RigArgs {
                 FrameArg::Gltf => OutFrame::Gltf,
                 FrameArg::Input => OutFrame::Input,
             },
-            up: dir(&self.up)?,
+            up,
             front: dir(&self.front)?,
             allow_doubtful: self.allow_doubtful,
         })

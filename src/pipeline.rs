@@ -14,6 +14,18 @@ use std::path::Path;
 /// face and hands, which would bias the layers.
 pub const MESH_SAMPLES: usize = 60_000;
 
+/// Below this many points a refusal says the point count may be why.
+pub const SPARSE_POINTS: usize = 10_000;
+
+/// Few points blur a body into shapes it does not have: a refusal says so.
+fn sparse_hint(points: usize) -> String {
+    if points < SPARSE_POINTS {
+        format!(" (only {points} points: clouds of {SPARSE_POINTS} or more rig reliably)")
+    } else {
+        String::new()
+    }
+}
+
 /// The points the skeleton is extracted from: the cloud itself, or an area-uniform
 /// sample of the mesh surface.
 pub fn slicing_points(g: &Geometry) -> Vec<Vec3> {
@@ -198,6 +210,7 @@ fn assemble(
         skeleton: &sk.skeleton,
         body,
         user_up: opts.up,
+        points: pts.len(),
     };
     let check = check::check_rig(&rig, &evidence);
     (rig, stature, check)
@@ -213,14 +226,15 @@ pub fn rig_of(path: &Path, geometry: &Geometry, opts: &RigOptions) -> Result<Rig
     let sk = skeleton::extract_accepted(&pts, &opts.params, &mut |sk| {
         assemble(geometry, &pts, sk, opts).2.passed()
     })
-    .map_err(|e| Error::bad_input(path, e.0))?;
+    .map_err(|e| Error::bad_input(path, format!("{}{}", e.0, sparse_hint(pts.len()))))?;
     let (rig, stature, check) = assemble(geometry, &pts, &sk, opts);
     if !check.passed() && !opts.allow_doubtful {
         return Err(Error::bad_input(
             path,
             format!(
-                "the rig fails its self-check: {} (--allow-doubtful writes it anyway)",
-                check.reason()
+                "the rig fails its self-check: {}{} (--allow-doubtful writes it anyway)",
+                check.reason(),
+                sparse_hint(pts.len())
             ),
         ));
     }

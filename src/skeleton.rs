@@ -21,6 +21,9 @@ pub struct SkeletonParams {
     pub search_step: f32,
     /// Interpolation points per joining line (Table 2).
     pub interpolation_points: usize,
+    /// The body's up in the input frame, when the user knows it: the head is then
+    /// looked for at the top.
+    pub up: Option<Vec3>,
 }
 
 impl Default for SkeletonParams {
@@ -30,6 +33,7 @@ impl Default for SkeletonParams {
             grid_cells: 128,
             search_step: 0.01,
             interpolation_points: 7,
+            up: None,
         }
     }
 }
@@ -154,7 +158,7 @@ pub fn extract_accepted(
             Err(_) => continue,
         };
         // Naming the extremities is cheap and tells whether limbs may be in contact.
-        let (stages, naming) = name_extremities(stages, true);
+        let (stages, naming) = name_extremities(stages, true, &p);
         let stages = match naming {
             Ok(topo) => match skeletonize_named(points, stages, topo, &p) {
                 Ok(r) => match offer(r) {
@@ -210,7 +214,7 @@ pub fn extract_accepted(
         if !all_kept {
             continue;
         }
-        let (stages, naming) = name_extremities(stages, true);
+        let (stages, naming) = name_extremities(stages, true, &p);
         match naming {
             Ok(topo) => {
                 if let Some(r) = skeletonize_named(points, stages, topo, &p)
@@ -241,7 +245,14 @@ fn keep_relaxed(
     if fallback.is_some() {
         return;
     }
-    if let Ok(topo) = graph::identify(&stages.regions, stages.root_region, &stages.leaves, false) {
+    let up = local_up(stages, params);
+    if let Ok(topo) = graph::identify(
+        &stages.regions,
+        stages.root_region,
+        &stages.leaves,
+        false,
+        up,
+    ) {
         *fallback = skeletonize_named(points, stages.clone(), topo, params).ok();
     }
 }
@@ -491,7 +502,7 @@ pub fn skeletonize(
     stages: Stages,
     params: &SkeletonParams,
 ) -> Result<SkeletonResult, SkeletonError> {
-    let (stages, naming) = name_extremities(stages, false);
+    let (stages, naming) = name_extremities(stages, false, params);
     let topo = naming.map_err(|e| SkeletonError(e.message))?;
     skeletonize_named(points, stages, topo, params)
 }
@@ -500,13 +511,28 @@ pub fn skeletonize(
 fn name_extremities(
     mut stages: Stages,
     strict: bool,
+    params: &SkeletonParams,
 ) -> (Stages, Result<graph::Topology, graph::NotHuman>) {
     let clock = std::time::Instant::now();
-    let naming = graph::identify(&stages.regions, stages.root_region, &stages.leaves, strict);
+    let up = local_up(&stages, params);
+    let naming = graph::identify(
+        &stages.regions,
+        stages.root_region,
+        &stages.leaves,
+        strict,
+        up,
+    );
     stages
         .timings
         .push(("labels (identify)", clock.elapsed().as_secs_f64()));
     (stages, naming)
+}
+
+/// The user's up (`params.up`) in the body frame of `stages`.
+fn local_up(stages: &Stages, params: &SkeletonParams) -> Option<Vec3> {
+    params
+        .up
+        .map(|u| (stages.frame.rotation.transpose() * u).normalize_or_zero())
 }
 
 /// [`skeletonize`] once the extremities are named.

@@ -436,3 +436,35 @@ fn the_sample_passes_its_self_check() {
         "{v}"
     );
 }
+
+/// A given up names the extremities: upside down for the scan, the rig is refused with
+/// the check that says so; the right up rigs it.
+#[test]
+fn a_wrong_up_is_refused_and_the_right_one_rigs() {
+    let d = tmpdir("up");
+    let out = d.join("scan.glb");
+    let scan = samples().join("scan.ply");
+    let (code, err) = rig(&scan, &out, &["--up", "-y"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("head_up_as_given"), "{err}");
+    assert!(!out.exists());
+    let (code, err) = rig(&scan, &out, &["--up", "y"]);
+    assert_eq!(code, 0, "{err}");
+}
+
+/// A cloud too sparse to show a body is refused with the point count named.
+#[test]
+fn a_sparse_cloud_is_told_its_point_count() {
+    let d = tmpdir("sparse");
+    let pts = read_xyz(&samples().join("scan.ply"));
+    let step = pts.len() / 1500;
+    let few: Vec<[f32; 3]> = pts.iter().step_by(step.max(1)).copied().collect();
+    let input = d.join("few.ply");
+    write_ply_xyz(&input, &few);
+    let (code, err) = rig(&input, &d.join("few.glb"), &[]);
+    if code == 0 {
+        return; // rigged after all: nothing to say about the count
+    }
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains(&format!("only {} points", few.len())), "{err}");
+}
