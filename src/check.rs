@@ -272,6 +272,24 @@ pub fn check_rig(rig: &Rig, ev: &Evidence) -> RigCheck {
         format!("a spine step of {:.1} % of height", 100.0 * order),
     ));
 
+    // The feet below the hips along the body's up (from the ankles to the neck): a
+    // "foot" up by the head is an arm or a knee taken for a leg.
+    let drop = [Bone::LeftFoot, Bone::RightFoot]
+        .map(|b| (hp - pos(b)).dot(rig.up) / h)
+        .into_iter()
+        .fold(f32::INFINITY, f32::min);
+    checks.push(at_least(
+        "feet_below_the_hips",
+        drop,
+        0.0,
+        0.3,
+        format!(
+            "a foot {:.0} % of height {} the hips",
+            100.0 * drop.abs(),
+            if drop >= 0.0 { "below" } else { "above" }
+        ),
+    ));
+
     // Limbs by the skeleton's own lengths and widths, not the joints placed from them.
     let arm_len = |i: usize| chain_length(sk, &sk.arms[i], sk.tips[1 + i]);
     let leg_len = |i: usize| chain_length(sk, &sk.legs[i], sk.tips[3 + i]);

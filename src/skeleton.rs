@@ -679,11 +679,34 @@ fn facing(sk: &CurveSkeleton, up: Vec3, height: f32, grid: &Grid, solid: &[bool]
         // The ankle: the last chain point more than 7 % of the height above the tip.
         if let Some(ankle) = pts.iter().rev().find(|p| p.dot(up) - tip_h > 0.07 * height) {
             vote += flat(tip - *ankle).dot(front_line) / (0.07 * height);
+            vote += knee_vote(&pts, *ankle, front_line, height);
         }
     }
     let conf = ((vote.abs() / 2.0).min(1.0) * (2.0 * flatness).min(1.0)).clamp(0.0, 1.0);
     let front = if vote >= 0.0 { front_line } else { -front_line };
     (front, conf)
+}
+
+/// A bent knee points forward, whatever the pose: the chain's point farthest from the
+/// line from the hip to the ankle lies in front of it. Kneeling, the feet point back
+/// and outvote the toes' rule; the knee's bend says where the front is. Counts by how
+/// far the knee stands off that line (a straight leg says nothing). Ankle-to-toe votes
+/// are up to about ±1.5 each; a right-angled knee gives about +6.
+fn knee_vote(leg: &[Vec3], ankle: Vec3, front_line: Vec3, height: f32) -> f32 {
+    let Some(&hip) = leg.first() else { return 0.0 };
+    leg.iter()
+        .take_while(|p| **p != ankle)
+        .map(|&p| p - crate::geometry::closest_on_segment(p, hip, ankle))
+        .max_by(|a, b| a.length().total_cmp(&b.length()))
+        .map_or(0.0, |bend| {
+            // Below 2 % of the height the bend is the chain's own wobble.
+            let depth = bend.length();
+            if depth < 0.02 * height {
+                0.0
+            } else {
+                bend.dot(front_line) / (0.03 * height)
+            }
+        })
 }
 
 /// The front–back line from every cue that has one, each an unsigned line across `up`
@@ -740,6 +763,30 @@ fn front_line_of(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_bent_knee_votes_for_the_front_and_a_straight_leg_does_not() {
+        let v = Vec3::new;
+        let front = Vec3::Z;
+        // Kneeling: the thigh straight down, the shin back along the floor.
+        let kneel: Vec<Vec3> = (0..=20)
+            .map(|k| {
+                let t = k as f32 / 20.0;
+                if t <= 0.5 {
+                    v(0.0, 0.9 - 0.9 * t, 0.0)
+                } else {
+                    v(0.0, 0.45, -0.9 * (t - 0.5))
+                }
+            })
+            .collect();
+        let ankle = kneel[19];
+        assert!(knee_vote(&kneel, ankle, front, 1.7) > 3.0);
+        assert!(knee_vote(&kneel, ankle, -front, 1.7) < -3.0);
+        let straight: Vec<Vec3> = (0..=20)
+            .map(|k| v(0.0, 0.9 - 0.04 * k as f32, 0.001))
+            .collect();
+        assert_eq!(knee_vote(&straight, straight[18], front, 1.7), 0.0);
+    }
 
     /// A cloud of `n` points spread over `scale` around `centre` (a lattice: no rng).
     fn cloud(centre: Vec3, scale: Vec3, n: usize) -> Vec<Vec3> {
