@@ -223,11 +223,23 @@ fn assemble(
 /// file.
 pub fn rig_of(path: &Path, geometry: &Geometry, opts: &RigOptions) -> Result<Rigged> {
     let pts = slicing_points(geometry);
+    // The rigs the self-check saw: the last offered is the one taken when it passed,
+    // the first is the one returned when none did.
+    let (mut first, mut last) = (None, None);
     let sk = skeleton::extract_accepted(&pts, &opts.params, &mut |sk| {
-        assemble(geometry, &pts, sk, opts).2.passed()
+        let assembled = assemble(geometry, &pts, sk, opts);
+        let passed = assembled.2.passed();
+        if first.is_none() {
+            first = Some(assembled.clone());
+        }
+        last = Some(assembled);
+        passed
     })
     .map_err(|e| Error::bad_input(path, format!("{}{}", e.0, sparse_hint(pts.len()))))?;
-    let (rig, stature, check) = assemble(geometry, &pts, &sk, opts);
+    let (rig, stature, check) = match last.filter(|a| a.2.passed()).or(first) {
+        Some(a) => a,
+        None => assemble(geometry, &pts, &sk, opts),
+    };
     if !check.passed() && !opts.allow_doubtful {
         return Err(Error::bad_input(
             path,

@@ -201,18 +201,17 @@ impl Human {
                 r: 0.1 * t,
             },
         ];
+        use Bone::*;
         for side in [-1.0f32, 1.0] {
+            // The bones of this side (+x is the figure's left).
+            let pick = |l: [Bone; 2], r: [Bone; 2]| if side > 0.0 { l } else { r };
             // Arm: down and out by arm_out from the vertical, the forearm bent forward.
             let shoulder = Vec3::new(side * 0.2 * t, 1.4, 0.0);
             let upper = Vec3::new(side * self.arm_out.sin(), -self.arm_out.cos(), 0.0);
             let elbow = shoulder + upper * 0.3;
             let fore = (upper + Vec3::Z * self.elbow).normalize();
             let hand = elbow + fore * 0.3;
-            let [ua, la] = if side > 0.0 {
-                [Bone::LeftUpperArm, Bone::LeftLowerArm]
-            } else {
-                [Bone::RightUpperArm, Bone::RightLowerArm]
-            };
+            let [ua, la] = pick([LeftUpperArm, LeftLowerArm], [RightUpperArm, RightLowerArm]);
             truth.push((ua, shoulder));
             truth.push((la, elbow));
             parts.push(Capsule {
@@ -230,11 +229,7 @@ impl Human {
             let thigh = Vec3::new(side * self.leg_out.sin(), -self.leg_out.cos(), 0.0);
             let knee = hip + (thigh + Vec3::Z * self.knee).normalize() * 0.44;
             let ankle = Vec3::new(knee.x + side * 0.02, 0.08, knee.z - 0.02);
-            let [ul, ll] = if side > 0.0 {
-                [Bone::LeftUpperLeg, Bone::LeftLowerLeg]
-            } else {
-                [Bone::RightUpperLeg, Bone::RightLowerLeg]
-            };
+            let [ul, ll] = pick([LeftUpperLeg, LeftLowerLeg], [RightUpperLeg, RightLowerLeg]);
             truth.push((ul, hip));
             truth.push((ll, knee));
             parts.push(Capsule {
