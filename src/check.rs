@@ -91,6 +91,18 @@ impl RigCheck {
     }
 }
 
+/// Each joint's confidence from its placement, lowered by how far it lies outside the
+/// body (0 at 4 % of the height) and by the rig's own confidence: a joint of a doubtful
+/// rig is doubtful too.
+pub fn joint_confidences(rig: &mut Rig, body: &Body, check: &RigCheck) {
+    let h = rig.height.max(f32::MIN_POSITIVE);
+    let rig_factor = 0.25 + 0.75 * check.confidence;
+    for j in &mut rig.joints {
+        let inside = 1.0 - (body.outside_distance(j.position, 0.05 * h) / (0.04 * h)).min(1.0);
+        j.confidence = (j.confidence * inside * rig_factor).clamp(0.0, 1.0);
+    }
+}
+
 /// A check that passes while `value >= limit`; `good` is where a plain body scores 1.
 fn at_least(name: &'static str, value: f32, limit: f32, good: f32, detail: String) -> Check {
     let score = ((value - limit) / (good - limit)).clamp(0.0, 1.0);

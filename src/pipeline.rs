@@ -213,6 +213,7 @@ fn assemble(
         points: pts.len(),
     };
     let check = check::check_rig(&rig, &evidence);
+    check::joint_confidences(&mut rig, &body, &check);
     (rig, stature, check)
 }
 
