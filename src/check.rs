@@ -162,33 +162,33 @@ pub struct Evidence<'a> {
 /// their variations and the bodies of other artists measure (see the README's table),
 /// so that a check fails only where a joint is far off.
 pub fn check_rig(rig: &Rig, ev: &Evidence) -> RigCheck {
-    let h = rig.height.max(f32::MIN_POSITIVE);
-    let pos = |b: Bone| rig.get(b).map_or(Vec3::NAN, |j| j.position);
-    let left = rig.up.cross(rig.front).normalize_or(Vec3::X);
-    let hp = pos(Bone::Hips);
-    let mut checks = Vec::new();
+    let mut checks = inside_checks(rig, ev);
+    checks.extend(side_checks(rig, ev.skeleton));
+    checks.extend(spine_checks(rig));
+    checks.extend(limb_checks(ev.skeleton));
+    checks.extend(ev.user_up.map(|u| head_up_check(rig, u)));
+    checks.push(density_check(ev));
+    let confidence = checks.iter().map(|c| c.score).fold(1.0f32, f32::min);
+    RigCheck { checks, confidence }
+}
 
-    // Every joint inside the body, within a tolerance for thin parts and the grid.
-    let reach = 0.2 * h;
+/// The rig's height (never zero) and a joint's position (NaN when it has none).
+fn height_and_pos(rig: &Rig) -> (f32, impl Fn(Bone) -> Vec3 + '_) {
+    let pos = |b: Bone| rig.get(b).map_or(Vec3::NAN, |j| j.position);
+    (rig.height.max(f32::MIN_POSITIVE), pos)
+}
+
+/// Every joint inside the body, within a tolerance for thin parts and the grid; and
+/// no bone with more than a quarter of its length well outside.
+fn inside_checks(rig: &Rig, ev: &Evidence) -> Vec<Check> {
+    let (h, _) = height_and_pos(rig);
     let (worst_joint, worst_out) = rig
         .joints
         .iter()
-        .map(|j| (j.bone, ev.body.outside_distance(j.position, reach)))
+        .map(|j| (j.bone, ev.body.outside_distance(j.position, 0.2 * h)))
         .max_by(|a, b| a.1.total_cmp(&b.1))
         .unwrap_or((Bone::Hips, 0.0));
-    checks.push(at_most(
-        "joints_inside",
-        worst_out / h,
-        0.04,
-        0.01,
-        format!(
-            "{} {:.1} % of height outside",
-            worst_joint.vrm(),
-            100.0 * worst_out / h
-        ),
-    ));
-
-    // Bones inside: the share of each bone's length more than 3 % of height outside.
+    // Bones: the share of each bone's length more than 3 % of height outside.
     let (worst_bone, worst_share) = rig
         .joints
         .iter()
@@ -208,21 +208,37 @@ pub fn check_rig(rig: &Rig, ev: &Evidence) -> RigCheck {
         })
         .max_by(|a, b| a.1.total_cmp(&b.1))
         .unwrap_or((Bone::Hips, 0.0));
-    checks.push(at_most(
-        "bones_inside",
-        worst_share,
-        0.25,
-        0.0,
-        format!(
-            "the bone to {} {:.0} % outside",
-            worst_bone.vrm(),
-            100.0 * worst_share
+    vec![
+        at_most(
+            "joints_inside",
+            worst_out / h,
+            0.04,
+            0.01,
+            format!(
+                "{} {:.1} % of height outside",
+                worst_joint.vrm(),
+                100.0 * worst_out / h
+            ),
         ),
-    ));
+        at_most(
+            "bones_inside",
+            worst_share,
+            0.25,
+            0.0,
+            format!(
+                "the bone to {} {:.0} % outside",
+                worst_bone.vrm(),
+                100.0 * worst_share
+            ),
+        ),
+    ]
+}
 
-    // The hip joints: the left one on the left, both under the skeleton's torso line
-    // (its lower third), not beside it.
-    let sk = ev.skeleton;
+/// The hip joints: the left one on the left, both under the skeleton's torso line (its
+/// lower third), not beside it; each shoulder on its own side of the neck.
+fn side_checks(rig: &Rig, sk: &CurveSkeleton) -> Vec<Check> {
+    let (h, pos) = height_and_pos(rig);
+    let left = rig.up.cross(rig.front).normalize_or(Vec3::X);
     let torso = sk.chain_points(&sk.torso);
     let mut lower: Vec<f32> = torso
         .iter()
@@ -232,99 +248,93 @@ pub fn check_rig(rig: &Rig, ev: &Evidence) -> RigCheck {
     lower.sort_by(f32::total_cmp);
     let (hl, hr) = (pos(Bone::LeftUpperLeg), pos(Bone::RightUpperLeg));
     let hips_apart = (hl - hr).dot(left) / h;
-    checks.push(at_least(
-        "hips_apart",
-        hips_apart,
-        0.03,
-        0.09,
-        format!(
-            "the left hip {:.1} % of height left of the right",
-            100.0 * hips_apart
-        ),
-    ));
-    let midline = lower.get(lower.len() / 2).copied().unwrap_or(hp.dot(left));
+    let midline = lower
+        .get(lower.len() / 2)
+        .copied()
+        .unwrap_or(pos(Bone::Hips).dot(left));
     let off = ((hl + hr).dot(left) * 0.5 - midline).abs() / h;
-    checks.push(at_most(
-        "hips_under_the_torso",
-        off,
-        0.08,
-        0.01,
-        format!(
-            "the hips {:.1} % of height beside the torso line",
-            100.0 * off
-        ),
-    ));
-    let apart = |l: Bone, r: Bone, mid: f32| {
-        let (a, b) = (pos(l).dot(left) - mid, mid - pos(r).dot(left));
-        a.min(b) / h
-    };
     let neck_mid = pos(Bone::Neck).dot(left);
-    let shoulders = apart(Bone::LeftUpperArm, Bone::RightUpperArm, neck_mid);
-    checks.push(at_least(
-        "shoulders_on_their_sides",
-        shoulders,
-        0.04,
-        0.08,
-        format!(
-            "a shoulder joint {:.1} % of height from the midline",
-            100.0 * shoulders
+    let shoulders = (pos(Bone::LeftUpperArm).dot(left) - neck_mid)
+        .min(neck_mid - pos(Bone::RightUpperArm).dot(left))
+        / h;
+    vec![
+        at_least(
+            "hips_apart",
+            hips_apart,
+            0.03,
+            0.09,
+            format!(
+                "the left hip {:.1} % of height left of the right",
+                100.0 * hips_apart
+            ),
         ),
-    ));
+        at_most(
+            "hips_under_the_torso",
+            off,
+            0.08,
+            0.01,
+            format!(
+                "the hips {:.1} % of height beside the torso line",
+                100.0 * off
+            ),
+        ),
+        at_least(
+            "shoulders_on_their_sides",
+            shoulders,
+            0.04,
+            0.08,
+            format!(
+                "a shoulder joint {:.1} % of height from the midline",
+                100.0 * shoulders
+            ),
+        ),
+    ]
+}
 
-    // The spine runs away from the hips: spine, chest, neck, head each farther.
+/// The spine runs away from the hips (spine, chest, neck, head each farther), and the
+/// feet lie below the hips along the body's up (from the ankles to the neck): a "foot"
+/// up by the head is an arm or a knee taken for a leg.
+fn spine_checks(rig: &Rig) -> Vec<Check> {
+    let (h, pos) = height_and_pos(rig);
+    let hp = pos(Bone::Hips);
     let order = [Bone::Spine, Bone::Chest, Bone::Neck, Bone::Head]
         .windows(2)
         .map(|w| ((pos(w[1]) - hp).length() - (pos(w[0]) - hp).length()) / h)
         .fold(f32::INFINITY, f32::min);
-    checks.push(at_least(
-        "spine_runs_to_the_head",
-        order,
-        0.0,
-        0.04,
-        format!("a spine step of {:.1} % of height", 100.0 * order),
-    ));
-
-    // The feet below the hips along the body's up (from the ankles to the neck): a
-    // "foot" up by the head is an arm or a knee taken for a leg.
     let drop = [Bone::LeftFoot, Bone::RightFoot]
         .map(|b| (hp - pos(b)).dot(rig.up) / h)
         .into_iter()
         .fold(f32::INFINITY, f32::min);
-    checks.push(at_least(
-        "feet_below_the_hips",
-        drop,
-        0.0,
-        0.3,
-        format!(
-            "a foot {:.0} % of height {} the hips",
-            100.0 * drop.abs(),
-            if drop >= 0.0 { "below" } else { "above" }
+    vec![
+        at_least(
+            "spine_runs_to_the_head",
+            order,
+            0.0,
+            0.04,
+            format!("a spine step of {:.1} % of height", 100.0 * order),
         ),
-    ));
+        at_least(
+            "feet_below_the_hips",
+            drop,
+            0.0,
+            0.3,
+            format!(
+                "a foot {:.0} % of height {} the hips",
+                100.0 * drop.abs(),
+                if drop >= 0.0 { "below" } else { "above" }
+            ),
+        ),
+    ]
+}
 
-    // Limbs by the skeleton's own lengths and widths, not the joints placed from them.
+/// Limbs by the skeleton's own lengths and widths, not the joints placed from them.
+fn limb_checks(sk: &CurveSkeleton) -> Vec<Check> {
     let arm_len = |i: usize| chain_length(sk, &sk.arms[i], sk.tips[1 + i]);
     let leg_len = |i: usize| chain_length(sk, &sk.legs[i], sk.tips[3 + i]);
     let (a0, a1, l0, l1) = (arm_len(0), arm_len(1), leg_len(0), leg_len(1));
-    let legs_alike = l0.min(l1) / l0.max(l1).max(f32::MIN_POSITIVE);
-    checks.push(at_least(
-        "legs_alike",
-        legs_alike,
-        0.55,
-        0.9,
-        format!("the shorter leg {:.0} % of the longer", 100.0 * legs_alike),
-    ));
-    let arms_to_legs = a0.max(a1) / l0.max(l1).max(f32::MIN_POSITIVE);
-    checks.push(at_most(
-        "arms_shorter_than_legs",
-        arms_to_legs,
-        1.4,
-        0.95,
-        format!(
-            "the longer arm {:.0} % of the longer leg",
-            100.0 * arms_to_legs
-        ),
-    ));
+    let longer_leg = l0.max(l1).max(f32::MIN_POSITIVE);
+    let legs_alike = l0.min(l1) / longer_leg;
+    let arms_to_legs = a0.max(a1) / longer_leg;
     // The torso, crotch to neck, is shorter than a leg (0.41–0.90 of the longer leg on
     // every right rig here); a quadruped's body is longer than its legs.
     let neck_end = sk
@@ -332,42 +342,65 @@ pub fn check_rig(rig: &Rig, ev: &Evidence) -> RigCheck {
         .first()
         .copied()
         .unwrap_or(sk.tips[0]);
-    let torso_to_legs = chain_length(sk, &sk.torso, neck_end) / l0.max(l1).max(f32::MIN_POSITIVE);
-    checks.push(at_most(
-        "torso_shorter_than_legs",
-        torso_to_legs,
-        1.0,
-        0.7,
-        format!("the torso {:.0} % of the longer leg", 100.0 * torso_to_legs),
-    ));
+    let torso_to_legs = chain_length(sk, &sk.torso, neck_end) / longer_leg;
     let thick = (root_radius(sk, &sk.legs[0]) + root_radius(sk, &sk.legs[1]))
         / (root_radius(sk, &sk.arms[0]) + root_radius(sk, &sk.arms[1])).max(f32::MIN_POSITIVE);
-    checks.push(at_least(
-        "thighs_thicker_than_arms",
-        thick,
-        1.0,
-        1.4,
-        format!("thighs {:.2}× as thick as the upper arms", thick),
-    ));
-
-    // With `--up` given, the head is at its top end.
-    if let Some(u) = ev.user_up {
-        let u = u.normalize_or(rig.up);
-        let rise = (pos(Bone::Head) - hp).dot(u) / h;
-        checks.push(at_least(
-            "head_up_as_given",
-            rise,
-            0.1,
-            0.3,
+    vec![
+        at_least(
+            "legs_alike",
+            legs_alike,
+            0.55,
+            0.9,
+            format!("the shorter leg {:.0} % of the longer", 100.0 * legs_alike),
+        ),
+        at_most(
+            "arms_shorter_than_legs",
+            arms_to_legs,
+            1.4,
+            0.95,
             format!(
-                "the head {:.0} % of height above the hips along --up",
-                100.0 * rise
+                "the longer arm {:.0} % of the longer leg",
+                100.0 * arms_to_legs
             ),
-        ));
-    }
+        ),
+        at_most(
+            "torso_shorter_than_legs",
+            torso_to_legs,
+            1.0,
+            0.7,
+            format!("the torso {:.0} % of the longer leg", 100.0 * torso_to_legs),
+        ),
+        at_least(
+            "thighs_thicker_than_arms",
+            thick,
+            1.0,
+            1.4,
+            format!("thighs {:.2}× as thick as the upper arms", thick),
+        ),
+    ]
+}
 
-    // Points per cell of the body's outer layer: a sparse cloud places joints less
-    // surely (at 15,000 points a hip can be 10 % off), which only the confidence says.
+/// With `--up` given, the head is at its top end.
+fn head_up_check(rig: &Rig, up: Vec3) -> Check {
+    let (h, pos) = height_and_pos(rig);
+    let u = up.normalize_or(rig.up);
+    let rise = (pos(Bone::Head) - pos(Bone::Hips)).dot(u) / h;
+    at_least(
+        "head_up_as_given",
+        rise,
+        0.1,
+        0.3,
+        format!(
+            "the head {:.0} % of height {} the hips along --up",
+            100.0 * rise.abs(),
+            if rise >= 0.0 { "above" } else { "below" }
+        ),
+    )
+}
+
+/// Points per cell of the body's outer layer: a sparse cloud places joints less surely
+/// (at 15,000 points a hip can be 10 % off), which only the confidence says.
+fn density_check(ev: &Evidence) -> Check {
     let shell = ev
         .body
         .depth
@@ -376,16 +409,13 @@ pub fn check_rig(rig: &Rig, ev: &Evidence) -> RigCheck {
         .count()
         .max(1);
     let density = ev.points as f32 / shell as f32;
-    checks.push(at_least(
+    at_least(
         "point_density",
         density,
         0.0,
         3.0,
         format!("{density:.1} points per surface cell (confidence only)"),
-    ));
-
-    let confidence = checks.iter().map(|c| c.score).fold(1.0f32, f32::min);
-    RigCheck { checks, confidence }
+    )
 }
 
 #[cfg(test)]
