@@ -2,8 +2,8 @@
 //!
 //! Stages, one module each, plain data in and out:
 //! [`io`] → [`normalize`] (§4.1) → [`voxel`] → [`slice`] (§4.2) → [`regions`] (§4.2)
-//! → [`graph`] (labels, §4.3) → [`refine`] (§4.3–4.4) → [`humanoid`] → [`skin`] →
-//! [`export`]. [`skeleton`] and [`pipeline`] wire them; [`debug`] draws each stage.
+//! → [`graph`] (labels, §4.3) → [`refine`] (§4.3–4.4) → [`humanoid`] → [`check`] (the
+//! self-check) → [`skin`] → [`export`]. [`skeleton`] and [`pipeline`] wire them; [`debug`] draws each stage.
 
 pub mod batch;
 pub mod bvh;
