@@ -123,12 +123,10 @@ pub fn extract_accepted(
     params: &SkeletonParams,
     accept: &mut dyn FnMut(&SkeletonResult) -> bool,
 ) -> Result<SkeletonResult, SkeletonError> {
+    // The first skeleton the self-check rejected. Once there is one, the attempts after
+    // it only look for a better one: their own failures no longer refuse the scan.
     let mut rejected: Option<SkeletonResult> = None;
-    // Once a skeleton was found, the attempts after it only look for a better one: their
-    // own failures no longer refuse the scan.
-    let found = std::cell::Cell::new(false);
-    let mut offer = |r: SkeletonResult| -> Option<SkeletonResult> {
-        found.set(true);
+    let mut offer = |r: SkeletonResult, rejected: &mut Option<SkeletonResult>| {
         if accept(&r) {
             return Some(r);
         }
@@ -154,14 +152,14 @@ pub fn extract_accepted(
         // once: the retries are for limbs fused by contact, not for those.
         let stages = match decompose_peeled(points, &p, peel) {
             Ok(s) => s,
-            Err(e) if first_error.is_none() && !found.get() => return Err(e),
+            Err(e) if first_error.is_none() && rejected.is_none() => return Err(e),
             Err(_) => continue,
         };
         // Naming the extremities is cheap and tells whether limbs may be in contact.
         let (stages, naming) = name_extremities(stages, true, &p);
         let stages = match naming {
             Ok(topo) => match skeletonize_named(points, stages, topo, &p) {
-                Ok(r) => match offer(r) {
+                Ok(r) => match offer(r, &mut rejected) {
                     Some(r) => return Ok(r),
                     None => continue,
                 },
@@ -173,7 +171,7 @@ pub fn extract_accepted(
             // A shape that is not a human's at the first try (wandering limbs, no
             // thighs) is refused at once: finer grids and cuts only part limbs that
             // touch.
-            Err(e) if e.shapeless && first_error.is_none() && !found.get() => {
+            Err(e) if e.shapeless && first_error.is_none() && rejected.is_none() => {
                 return Err(SkeletonError(e.message));
             }
             Err(e) => {
@@ -219,7 +217,7 @@ pub fn extract_accepted(
             Ok(topo) => {
                 if let Some(r) = skeletonize_named(points, stages, topo, &p)
                     .ok()
-                    .and_then(&mut offer)
+                    .and_then(|r| offer(r, &mut rejected))
                 {
                     return Ok(r);
                 }
@@ -228,7 +226,7 @@ pub fn extract_accepted(
         }
     }
     // The relaxed naming is the last reading; then the first rejected skeleton.
-    if let Some(r) = fallback.and_then(&mut offer) {
+    if let Some(r) = fallback.and_then(|r| offer(r, &mut rejected)) {
         return Ok(r);
     }
     rejected.ok_or_else(|| first_error.unwrap_or_else(|| SkeletonError("no skeleton found".into())))
@@ -667,24 +665,28 @@ fn facing(sk: &CurveSkeleton, up: Vec3, height: f32, grid: &Grid, solid: &[bool]
     } else {
         0.0
     };
-    let front_line = match std::env::var("SLICERIG_FACING").as_deref() {
-        Ok("torso") => torso_line,
-        _ => front_line_of(sk, up, height, torso_line, 6.0 * flatness),
-    };
+    let front_line = front_line_of(sk, up, height, torso_line, 6.0 * flatness);
     let mut vote = 0.0f32;
     for leg in &sk.legs {
         let pts: Vec<Vec3> = sk.chain_points(leg);
         let Some(&tip) = pts.last() else { continue };
-        let tip_h = tip.dot(up);
-        // The ankle: the last chain point more than 7 % of the height above the tip.
-        if let Some(ankle) = pts.iter().rev().find(|p| p.dot(up) - tip_h > 0.07 * height) {
-            vote += flat(tip - *ankle).dot(front_line) / (0.07 * height);
-            vote += knee_vote(&pts, *ankle, front_line, height);
+        if let Some(ankle) = ankle_of(&pts, tip, up, height) {
+            vote += flat(tip - ankle).dot(front_line) / (0.07 * height);
+            vote += knee_vote(&pts, ankle, front_line, height);
         }
     }
     let conf = ((vote.abs() / 2.0).min(1.0) * (2.0 * flatness).min(1.0)).clamp(0.0, 1.0);
     let front = if vote >= 0.0 { front_line } else { -front_line };
     (front, conf)
+}
+
+/// The ankle of a leg chain: its last point more than 7 % of the height above `tip`.
+fn ankle_of(leg: &[Vec3], tip: Vec3, up: Vec3, height: f32) -> Option<Vec3> {
+    let tip_h = tip.dot(up);
+    leg.iter()
+        .rev()
+        .find(|p| p.dot(up) - tip_h > 0.07 * height)
+        .copied()
 }
 
 /// A bent knee points forward, whatever the pose: the chain's point farthest from the
@@ -735,10 +737,8 @@ fn front_line_of(
     let flat = |v: Vec3| v - up * v.dot(up);
     let pos = |i: usize| sk.nodes[i].position;
     for (leg, tip) in sk.legs.iter().zip(&sk.tips[3..5]) {
-        let pts = sk.chain_points(leg);
-        let tip_h = tip.dot(up);
-        if let Some(ankle) = pts.iter().rev().find(|p| p.dot(up) - tip_h > 0.07 * height) {
-            let foot = flat(*tip - *ankle);
+        if let Some(ankle) = ankle_of(&sk.chain_points(leg), *tip, up, height) {
+            let foot = flat(*tip - ankle);
             if foot.length() > 0.04 * height {
                 add(foot, 1.0);
             }
