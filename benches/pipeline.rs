@@ -70,7 +70,7 @@ fn main() {
         "| sample 1,000,000 points on the 13k-vertex mesh | {:.1} ms |",
         t * 1e3
     );
-    let (t, r) = best_of(5, || extract(&cloud, &params).expect("skeleton"));
+    let (t, r) = best_of(5, || extract(&cloud, &[], &params).expect("skeleton"));
     println!(
         "| **1M-point cloud to skeleton, total** | **{:.1} ms** |",
         t * 1e3

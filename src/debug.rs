@@ -71,6 +71,16 @@ pub fn write_stages(
                 .push((r.frame.to_input(r.grid.centre(r.grid.cell(i))), [v, v, 255]));
         }
     }
+    // The seams the solid was cut along, in red: where touching parts were parted.
+    for sm in &r.seams {
+        s.lines.push((sm.a, sm.b, [230, 0, 0]));
+    }
+    if !r.seams.is_empty() {
+        s.title = format!(
+            "solid body (cells by depth), cut along {} seams",
+            r.seams.len()
+        );
+    }
     render_views(&dir.join("01b_solid.png"), &s, up, front, 500)?;
 
     // 2. Region centres (skeleton candidates) over the points.
@@ -117,9 +127,10 @@ pub fn write_stages(
 pub fn write_failed_stages(
     dir: &Path,
     points: &[Vec3],
+    seams: &[crate::seams::Seam],
     params: &crate::skeleton::SkeletonParams,
 ) -> std::io::Result<bool> {
-    let Ok(st) = crate::skeleton::decompose(points, params) else {
+    let Ok(st) = crate::skeleton::decompose(points, seams, params) else {
         return Ok(false);
     };
     let up = st.frame.dir_to_input(Vec3::Y).normalize_or(Vec3::Y);

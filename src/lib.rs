@@ -21,6 +21,7 @@ pub mod normalize;
 pub mod pipeline;
 pub mod refine;
 pub mod regions;
+pub mod seams;
 pub mod skeleton;
 pub mod skin;
 pub mod slice;

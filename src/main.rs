@@ -390,7 +390,8 @@ fn debug_after_failure(
     };
     let pts = pipeline::slicing_points(g);
     // The error stays the one line it is; the pictures are a best effort.
-    let _ = slicerig::debug::write_failed_stages(dir, &pts, &common.params.params());
+    let seams = pipeline::surface_seams(g, &pts);
+    let _ = slicerig::debug::write_failed_stages(dir, &pts, &seams, &common.params.params());
 }
 
 fn skeleton_cmd(ui: Ui, input: &Path, output: &Path, common: &Common) -> Result<()> {

@@ -5,6 +5,8 @@ use crate::error::{Error, Result};
 use crate::export::{self, ExportJoint, ExportScene};
 use crate::geometry::Geometry;
 use crate::humanoid::{self, Naming, Rig};
+use crate::normalize::{self, BodyFrame};
+use crate::seams::{self, Seam, SurfaceGraph};
 use crate::skeleton::{self, SkeletonParams, SkeletonResult};
 use crate::{io, skin};
 use glam::{Mat3, Vec3};
@@ -38,6 +40,21 @@ pub fn slicing_points(g: &Geometry) -> Vec<Vec3> {
     g.positions.clone()
 }
 
+/// Where the surface's sheets touch ([`crate::seams`]): found on a mesh from its own
+/// edges; a cloud has none to go by.
+pub fn surface_seams(g: &Geometry, pts: &[Vec3]) -> Vec<Seam> {
+    if !g.is_mesh() || pts.len() < 4 {
+        return Vec::new();
+    }
+    let frame = BodyFrame::from_pca(&normalize::pca(pts));
+    let (lo, hi) = normalize::oriented_bounds(&frame.points_to_local(pts));
+    let extent = (hi - lo).max_element();
+    let graph = SurfaceGraph::from_mesh(&g.positions, &g.triangles);
+    // Sheets within two cells of the default grid fuse in the solid; parts closer than a
+    // tenth of the body along the surface are one part (a fold, a crease).
+    seams::seams(&graph, 2.0 * extent / 128.0, 0.1 * extent)
+}
+
 /// The skeleton of a loaded scan; errors name the file.
 pub fn skeleton_of(
     path: &Path,
@@ -45,7 +62,8 @@ pub fn skeleton_of(
     params: &SkeletonParams,
 ) -> Result<(Vec<Vec3>, SkeletonResult)> {
     let pts = slicing_points(g);
-    let r = skeleton::extract(&pts, params).map_err(|e| Error::bad_input(path, e.0))?;
+    let seams = surface_seams(g, &pts);
+    let r = skeleton::extract(&pts, &seams, params).map_err(|e| Error::bad_input(path, e.0))?;
     Ok((pts, r))
 }
 
@@ -227,7 +245,8 @@ pub fn rig_of(path: &Path, geometry: &Geometry, opts: &RigOptions) -> Result<Rig
     // The rigs the self-check saw: the last offered is the one taken when it passed,
     // the first is the one returned when none did.
     let (mut first, mut last) = (None, None);
-    let sk = skeleton::extract_accepted(&pts, &opts.params, &mut |sk| {
+    let seams = surface_seams(geometry, &pts);
+    let sk = skeleton::extract_parted(&pts, &seams, &opts.params, &mut |sk| {
         let assembled = assemble(geometry, &pts, sk, opts);
         let passed = assembled.2.passed();
         if first.is_none() {

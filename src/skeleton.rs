@@ -6,6 +6,7 @@ use crate::graph::{self, Chain, CurveSkeleton};
 use crate::normalize::{self, BodyFrame, Pca};
 use crate::refine::{self, RefineParams};
 use crate::regions::{self, Region};
+use crate::seams::{self, Seam};
 use crate::slice::{self, Layers, Slicing};
 use crate::voxel::{self, Grid};
 use glam::Vec3;
@@ -55,6 +56,9 @@ pub struct Stages {
     pub root_region: usize,
     /// Leaf regions after pruning: the extremities.
     pub leaves: Vec<usize>,
+    /// The surface's seams the solid was cut along ([`crate::seams`]), input frame;
+    /// empty when there were none or the cut would have severed a part.
+    pub seams: Vec<Seam>,
     /// Seconds spent in each stage, in order.
     pub timings: Vec<(&'static str, f64)>,
 }
@@ -110,8 +114,12 @@ fn oriented_pca(points: &[Vec3]) -> Pca {
 /// hands). The first naming that passes all but that rule is kept aside and taken only
 /// when no attempt gives a strict one (it may take a raised hand for a head whose own
 /// end is fused with the arm).
-pub fn extract(points: &[Vec3], params: &SkeletonParams) -> Result<SkeletonResult, SkeletonError> {
-    extract_accepted(points, params, &mut |_| true)
+pub fn extract(
+    points: &[Vec3],
+    seams: &[Seam],
+    params: &SkeletonParams,
+) -> Result<SkeletonResult, SkeletonError> {
+    extract_parted(points, seams, params, &mut |_| true)
 }
 
 /// [`extract`], where each skeleton found is offered to `accept` (the rig's self-check)
@@ -120,6 +128,18 @@ pub fn extract(points: &[Vec3], params: &SkeletonParams) -> Result<SkeletonResul
 /// to report why.
 pub fn extract_accepted(
     points: &[Vec3],
+    params: &SkeletonParams,
+    accept: &mut dyn FnMut(&SkeletonResult) -> bool,
+) -> Result<SkeletonResult, SkeletonError> {
+    extract_parted(points, &[], params, accept)
+}
+
+/// [`extract_accepted`] on a solid first cut along the surface's `seams` (in the
+/// input's frame, see [`crate::seams`]): parts that only touch are parted before the
+/// body is sliced.
+pub fn extract_parted(
+    points: &[Vec3],
+    seams: &[Seam],
     params: &SkeletonParams,
     accept: &mut dyn FnMut(&SkeletonResult) -> bool,
 ) -> Result<SkeletonResult, SkeletonError> {
@@ -135,22 +155,33 @@ pub fn extract_accepted(
     };
     let mut first_error = None;
     let mut fallback: Option<SkeletonResult> = None;
-    // Finer grids first; then, as a last resort, peeling the body's outer cells — a
-    // contact is shallow, a real joint deep — which costs the thin ends of limbs.
-    for (factor, peel) in [
-        (1.0f32, 0.0f32),
-        (1.5, 0.0),
-        (2.0, 0.0),
-        (1.0, 1.5),
-        (1.0, 2.5),
-    ] {
+    // The body as it is first; then cut along the surface's seams (parts that touch,
+    // parted where the surface says they are apart), alone and with a shallow peel that
+    // clears the wedge around a contact's rim; then finer grids; then, as a last resort,
+    // peeling the body's outer cells — a contact is shallow, a real joint deep — which
+    // costs the thin ends of limbs.
+    let parted = !seams.is_empty();
+    let readings = [
+        (1.0f32, 0.0f32, false),
+        (1.0, 0.0, true),
+        (1.0, 1.5, true),
+        (1.5, 0.0, true),
+        (1.5, 0.0, false),
+        (2.0, 0.0, false),
+        (1.0, 1.5, false),
+        (1.0, 2.5, false),
+        (1.0, 2.5, true),
+    ];
+
+    for (factor, peel, cut) in readings.into_iter().filter(|r| parted || !r.2) {
         let p = SkeletonParams {
             grid_cells: (params.grid_cells as f32 * factor) as usize,
             ..*params
         };
+        let seams = if cut { seams } else { &[] };
         // A shape that does not even decompose (flat, sparse, torn open) is refused at
         // once: the retries are for limbs fused by contact, not for those.
-        let stages = match decompose_peeled(points, &p, peel) {
+        let stages = match decompose_peeled(points, seams, &p, peel) {
             Ok(s) => s,
             Err(e) if first_error.is_none() && rejected.is_none() => return Err(e),
             Err(_) => continue,
@@ -256,13 +287,18 @@ fn keep_relaxed(
 }
 
 /// Normalisation, grid, layers and regions: everything up to the extremities.
-pub fn decompose(points: &[Vec3], params: &SkeletonParams) -> Result<Stages, SkeletonError> {
-    decompose_peeled(points, params, 0.0)
+pub fn decompose(
+    points: &[Vec3],
+    seams: &[Seam],
+    params: &SkeletonParams,
+) -> Result<Stages, SkeletonError> {
+    decompose_peeled(points, seams, params, 0.0)
 }
 
 /// [`decompose`] with the body's outer `peel` cells removed before slicing.
 fn decompose_peeled(
     points: &[Vec3],
+    seams: &[Seam],
     params: &SkeletonParams,
     peel: f32,
 ) -> Result<Stages, SkeletonError> {
@@ -341,6 +377,7 @@ fn decompose_peeled(
         )));
     }
     let solid = voxel::keep_large_labels(&label, &component_sizes, 1.0);
+    let (solid, seams) = cut_seams(&grid, solid, &frame, seams);
     tick("solid fill");
     // A body whose surface did not close (too sparse, or torn open) fills only a part
     // of what the points span.
@@ -393,6 +430,7 @@ fn decompose_peeled(
         region_of,
         root_region,
         leaves,
+        seams,
         timings,
     })
 }
@@ -455,6 +493,31 @@ pub fn cut_contacts(stages: &Stages) -> Option<Vec<bool>> {
         any = true;
     }
     any.then_some(solid)
+}
+
+/// The solid cut along the surface's seams (given in the input's frame), when the cut
+/// severs no part.
+fn cut_seams(
+    grid: &Grid,
+    solid: Vec<bool>,
+    frame: &BodyFrame,
+    seams: &[Seam],
+) -> (Vec<bool>, Vec<Seam>) {
+    if seams.is_empty() {
+        return (solid, Vec::new());
+    }
+    let local: Vec<Seam> = seams
+        .iter()
+        .map(|s| Seam {
+            a: frame.to_local(s.a),
+            b: frame.to_local(s.b),
+        })
+        .collect();
+    let cells = seams::seam_cells(grid, &local);
+    match cut_cells(grid, &solid, &cells) {
+        Some(cut) => (cut, seams.to_vec()),
+        None => (solid, Vec::new()),
+    }
 }
 
 /// `solid` without `cells`, when that removes something and severs no part: the
@@ -802,7 +865,7 @@ mod tests {
     fn coordinates_near_the_f32_limit_are_refused_not_overflowed() {
         // Found by fuzzing: finite points up to ±3e38 overflowed the grid's dims.
         let pts = cloud(Vec3::ZERO, Vec3::new(3e38, 1e38, 2e38), 500);
-        let e = extract(&pts, &SkeletonParams::default())
+        let e = extract(&pts, &[], &SkeletonParams::default())
             .err()
             .expect("refused");
         assert!(e.0.contains("too large"), "{}", e.0);
@@ -817,7 +880,7 @@ mod tests {
             cloud(Vec3::splat(1e7), Vec3::new(1e-3, 2e-3, 3e-3), 500),
             cloud(Vec3::splat(3e3), Vec3::new(1e-3, 2e-3, 3e-3), 500),
         ] {
-            assert!(extract(&pts, &SkeletonParams::default()).is_err());
+            assert!(extract(&pts, &[], &SkeletonParams::default()).is_err());
         }
     }
 

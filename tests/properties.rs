@@ -358,7 +358,7 @@ fn write_ply(path: &std::path::Path, pts: &[Vec3]) {
 /// The properties, on one cloud; returns whether a rig came out.
 fn check(pts: &[Vec3], tag: &str) -> Result<bool, TestCaseError> {
     let params = SkeletonParams::default();
-    let extracted = skeleton::extract(pts, &params);
+    let extracted = skeleton::extract(pts, &[], &params);
     let path = scratch_file(tag);
     write_ply(&path, pts);
     let opts = RigOptions {
@@ -584,12 +584,12 @@ fn raised_arm_against_the_head_is_cut_apart() {
     }
     let pts = union_surface(&parts, 20_000, &mut Rng(7));
     let params = SkeletonParams::default();
-    let plain = skeleton::decompose(&pts, &params).expect("decomposes");
+    let plain = skeleton::decompose(&pts, &[], &params).expect("decomposes");
     assert!(
         skeleton::skeletonize(&pts, plain, &params).is_err(),
         "the plain slicing already separates head and arm: the test shows nothing"
     );
-    let r = skeleton::extract(&pts, &params).expect("a skeleton");
+    let r = skeleton::extract(&pts, &[], &params).expect("a skeleton");
     let sk = &r.skeleton;
     assert!(
         sk.is_tree() && sk.end_count() == 5,

@@ -9,7 +9,7 @@ use slicerig::skeleton::{extract, SkeletonParams};
 
 fn skeleton_of(path: &std::path::Path) -> slicerig::skeleton::SkeletonResult {
     let g = load(path);
-    extract(&slicing_points(&g), &SkeletonParams::default())
+    extract(&slicing_points(&g), &[], &SkeletonParams::default())
         .unwrap_or_else(|e| panic!("{}: {}", path.display(), e.0))
 }
 
@@ -47,11 +47,11 @@ fn distance_to(sk: &slicerig::graph::CurveSkeleton, p: Vec3) -> f32 {
 fn rotated_translated_millimetre_copy_gives_the_same_skeleton() {
     let g = load(&samples().join("scan.ply"));
     let pts = slicing_points(&g);
-    let a = extract(&pts, &SkeletonParams::default()).expect("sample");
+    let a = extract(&pts, &[], &SkeletonParams::default()).expect("sample");
     let rot = Quat::from_euler(glam::EulerRot::XYZ, 0.7, -1.9, 2.4);
     let shift = Vec3::new(1234.0, -567.0, 89.0);
     let moved: Vec<Vec3> = pts.iter().map(|p| rot * (*p * 1000.0) + shift).collect();
-    let b = extract(&moved, &SkeletonParams::default()).expect("moved copy");
+    let b = extract(&moved, &[], &SkeletonParams::default()).expect("moved copy");
     assert_eq!(b.unit, "mm");
     let mut back = b.skeleton.clone();
     for n in &mut back.nodes {
@@ -124,7 +124,7 @@ fn every_shared_case_and_input_gives_a_human_skeleton() {
         ] {
             let path = dir.join(&input);
             let g = load(&path);
-            let verdict = match extract(&slicing_points(&g), &SkeletonParams::default()) {
+            let verdict = match extract(&slicing_points(&g), &[], &SkeletonParams::default()) {
                 Err(e) => format!("error: {}", e.0),
                 Ok(r) => {
                     let sk = &r.skeleton;
