@@ -124,12 +124,8 @@ fn at_most(name: &'static str, value: f32, limit: f32, good: f32, detail: String
     c
 }
 
-/// Length of a chain from its first node to its tip, through its points beyond.
 fn chain_length(sk: &CurveSkeleton, c: &Chain, tip: Vec3) -> f32 {
-    let mut pts = sk.chain_points(c);
-    pts.extend(c.beyond.iter().copied());
-    pts.push(tip);
-    pts.windows(2).map(|w| (w[1] - w[0]).length()).sum()
+    sk.chain_length(c, tip)
 }
 
 /// Median body radius over the inner half of a chain (upper arm, thigh).
@@ -329,9 +325,9 @@ fn spine_checks(rig: &Rig) -> Vec<Check> {
 
 /// Limbs by the skeleton's own lengths and widths, not the joints placed from them.
 fn limb_checks(sk: &CurveSkeleton) -> Vec<Check> {
-    let arm_len = |i: usize| chain_length(sk, &sk.arms[i], sk.tips[1 + i]);
     let leg_len = |i: usize| chain_length(sk, &sk.legs[i], sk.tips[3 + i]);
-    let (a0, a1, l0, l1) = (arm_len(0), arm_len(1), leg_len(0), leg_len(1));
+    let [a0, a1] = sk.arm_lengths();
+    let (l0, l1) = (leg_len(0), leg_len(1));
     let longer_leg = l0.max(l1).max(f32::MIN_POSITIVE);
     let legs_alike = l0.min(l1) / longer_leg;
     let arms_to_legs = a0.max(a1) / longer_leg;

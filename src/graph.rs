@@ -458,6 +458,17 @@ impl CurveSkeleton {
             &self.legs[1],
         ]
     }
+    /// Length of a chain from its first node to `tip`, through its points beyond.
+    pub fn chain_length(&self, c: &Chain, tip: Vec3) -> f32 {
+        let mut pts = self.chain_points(c);
+        pts.extend(c.beyond.iter().copied());
+        pts.push(tip);
+        pts.windows(2).map(|w| (w[1] - w[0]).length()).sum()
+    }
+    /// Each arm's length, shoulder to fingertip.
+    pub fn arm_lengths(&self) -> [f32; 2] {
+        [0, 1].map(|i| self.chain_length(&self.arms[i], self.tips[1 + i]))
+    }
     /// Where the skull's node lies in the head chain: the straight head line is
     /// `head.nodes[..=k]`.
     pub fn skull_in_head(&self) -> Option<usize> {

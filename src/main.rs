@@ -563,6 +563,10 @@ fn inspect_cmd(input: &Path, json: bool, params: &ParamArgs) -> Result<()> {
             obj.insert("front".into(), front.to_array().into());
             obj.insert("front_confidence".into(), sk.front_confidence.into());
             obj.insert(
+                "reading".into(),
+                serde_json::to_value(sk.reading).map_err(|e| Error::Internal(e.to_string()))?,
+            );
+            obj.insert(
                 "parts".into(),
                 serde_json::json!({
                     "torso": n(&chains.torso),

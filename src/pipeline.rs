@@ -41,7 +41,8 @@ pub fn slicing_points(g: &Geometry) -> Vec<Vec3> {
 }
 
 /// Where the surface's sheets touch ([`crate::seams`]): found on a mesh from its own
-/// edges; a cloud has none to go by.
+/// edges. A cloud has none to go by (its neighbours bridge every crease between two
+/// touching parts; see the README on what was tried).
 pub fn surface_seams(g: &Geometry, pts: &[Vec3]) -> Vec<Seam> {
     if !g.is_mesh() || pts.len() < 4 {
         return Vec::new();
@@ -96,6 +97,7 @@ pub fn skeleton_json(r: &SkeletonResult, source: &Path) -> serde_json::Value {
         "up": r.up.to_array(),
         "front": r.front.to_array(),
         "front_confidence": r.front_confidence,
+        "reading": r.reading,
         "unit": r.unit,
         "height": r.height,
     })
@@ -242,8 +244,9 @@ fn assemble(
 /// file.
 pub fn rig_of(path: &Path, geometry: &Geometry, opts: &RigOptions) -> Result<Rigged> {
     let pts = slicing_points(geometry);
-    // The rigs the self-check saw: the last offered is the one taken when it passed,
-    // the first is the one returned when none did.
+    // The rigs the self-check saw: the last that passed is the one taken (a reading
+    // that challenges a passing one and fails leaves it the last that passed), the
+    // first offered is the one returned when none passed.
     let (mut first, mut last) = (None, None);
     let seams = surface_seams(geometry, &pts);
     let sk = skeleton::extract_parted(&pts, &seams, &opts.params, &mut |sk| {
@@ -252,7 +255,9 @@ pub fn rig_of(path: &Path, geometry: &Geometry, opts: &RigOptions) -> Result<Rig
         if first.is_none() {
             first = Some(assembled.clone());
         }
-        last = Some(assembled);
+        if passed {
+            last = Some(assembled);
+        }
         passed
     })
     .map_err(|e| Error::bad_input(path, format!("{}{}", e.0, sparse_hint(pts.len()))))?;
@@ -375,6 +380,7 @@ pub fn write_rig_glb(
             "front_confidence": out.skeleton.front_confidence,
             "joint_confidence": confidences,
             "self_check": out.check,
+            "reading": out.skeleton.reading,
             "weights": "bone heat (diffusion over the surface, nearest visible bones, body parts)",
         }
     });
@@ -419,6 +425,7 @@ pub fn rig_json(out: &RigOutput, opts: &RigOptions) -> serde_json::Value {
         "up": (r * out.rig.up).normalize_or(Vec3::Y).to_array(),
         "front": front.to_array(),
         "self_check": out.check,
+        "reading": out.skeleton.reading,
     })
 }
 

@@ -59,39 +59,6 @@ impl SurfaceGraph {
         SurfaceGraph::from_edges(positions.to_vec(), normals, edges)
     }
 
-    /// Points with outward normals (a cloud that carries them): each point linked to
-    /// its `k` nearest within `max_len` that face the same way, so two sheets pressed
-    /// together (palm against thigh, normals opposed) stay unlinked.
-    pub fn from_oriented_points(
-        positions: &[Vec3],
-        normals: &[Vec3],
-        k: usize,
-        max_len: f32,
-    ) -> SurfaceGraph {
-        if positions.len() < 2 || normals.len() != positions.len() {
-            return SurfaceGraph::default();
-        }
-        let pts: Vec<[f32; 3]> = positions.iter().map(|p| p.to_array()).collect();
-        let tree: ImmutableKdTree<f32, 3> = ImmutableKdTree::new_from_slice(&pts);
-        let max2 = max_len * max_len;
-        let kk = std::num::NonZeroUsize::MIN.saturating_add(k);
-        let edges: Vec<(u32, u32)> = pts
-            .par_iter()
-            .enumerate()
-            .flat_map_iter(|(i, q)| {
-                tree.nearest_n::<SquaredEuclidean>(q, kk)
-                    .into_iter()
-                    .filter(move |nb| {
-                        let j = nb.item as usize;
-                        j != i && nb.distance <= max2 && normals[i].dot(normals[j]) > 0.0
-                    })
-                    .flat_map(move |nb| [(i as u32, nb.item as u32), (nb.item as u32, i as u32)])
-            })
-            .collect();
-        let normals = normals.iter().map(|n| n.normalize_or_zero()).collect();
-        SurfaceGraph::from_edges(positions.to_vec(), normals, edges)
-    }
-
     fn from_edges(positions: Vec<Vec3>, normals: Vec<Vec3>, mut edges: Vec<(u32, u32)>) -> Self {
         edges.sort_unstable();
         edges.dedup();
@@ -204,17 +171,23 @@ impl Ord for Entry {
 pub struct Seam {
     pub a: Vec3,
     pub b: Vec3,
+    /// How far apart the two lie along the surface, at least (the landmarks' bound).
+    pub along: f32,
 }
 
 /// Landmarks for the lower bounds on surface distance.
 const LANDMARKS: usize = 12;
+
+/// Seams kept per point: to its nearest partners across the contact, so that a
+/// contact between a fine and a coarse part of the mesh is covered from both sides.
+const PARTNERS: usize = 3;
 
 /// How opposed two sheets' normals must be to face each other (cosine).
 const OPPOSED: f32 = -0.3;
 
 /// Seams of the surface: pairs within `reach` in space, at least `min_apart` apart
 /// along the surface (by the landmarks' bound), with opposed normals. One seam per
-/// point of the largest piece at most: to its nearest such partner.
+/// point of the largest piece to each of its `PARTNERS` nearest such partners.
 pub fn seams(graph: &SurfaceGraph, reach: f32, min_apart: f32) -> Vec<Seam> {
     if graph.len() < 4 || reach.is_nan() || reach <= 0.0 {
         return Vec::new();
@@ -246,20 +219,29 @@ pub fn seams(graph: &SurfaceGraph, reach: f32, min_apart: f32) -> Vec<Seam> {
     let pts: Vec<[f32; 3]> = idx.iter().map(|&i| graph.positions[i].to_array()).collect();
     let tree: ImmutableKdTree<f32, 3> = ImmutableKdTree::new_from_slice(&pts);
     idx.par_iter()
-        .filter_map(|&u| {
+        .flat_map_iter(|&u| {
             let nu = graph.normals[u];
-            if nu == Vec3::ZERO {
-                return None;
-            }
-            tree.within_unsorted::<SquaredEuclidean>(&graph.positions[u].to_array(), reach * reach)
+            let mut partners: Vec<(usize, f32, f32)> = if nu == Vec3::ZERO {
+                Vec::new()
+            } else {
+                tree.within_unsorted::<SquaredEuclidean>(
+                    &graph.positions[u].to_array(),
+                    reach * reach,
+                )
                 .into_iter()
                 .map(|nb| (idx[nb.item as usize], nb.distance))
-                .filter(|&(v, _)| graph.normals[v].dot(nu) < OPPOSED && apart(u, v) >= min_apart)
-                .min_by(|a, b| a.1.total_cmp(&b.1))
-                .map(|(v, _)| Seam {
-                    a: graph.positions[u],
-                    b: graph.positions[v],
-                })
+                .filter(|&(v, _)| graph.normals[v].dot(nu) < OPPOSED)
+                .map(|(v, d)| (v, d, apart(u, v)))
+                .filter(|&(_, _, along)| along >= min_apart)
+                .collect()
+            };
+            partners.sort_by(|a, b| a.1.total_cmp(&b.1));
+            partners.truncate(PARTNERS);
+            partners.into_iter().map(move |(v, _, along)| Seam {
+                a: graph.positions[u],
+                b: graph.positions[v],
+                along,
+            })
         })
         .collect()
 }
@@ -405,18 +387,5 @@ mod tests {
         );
         let g = SurfaceGraph::from_mesh(&pos, &tris);
         assert!(seams(&g, 0.08, 0.3).is_empty());
-    }
-
-    #[test]
-    fn oriented_points_link_only_sheets_facing_the_same_way() {
-        let pos = vec![
-            Vec3::ZERO,
-            Vec3::new(0.0, 0.01, 0.0),
-            Vec3::new(0.01, 0.0, 0.0),
-        ];
-        let nrm = vec![Vec3::Y, -Vec3::Y, Vec3::Y];
-        let g = SurfaceGraph::from_oriented_points(&pos, &nrm, 4, 0.05);
-        assert_eq!(g.neighbours(0), &[2]);
-        assert!(g.neighbours(1).is_empty());
     }
 }

@@ -79,6 +79,43 @@ pub struct SkeletonResult {
     pub height: f32,
     pub unit: &'static str,
     pub to_metres: f32,
+    /// Which reading of the scan gave this skeleton.
+    pub reading: Reading,
+}
+
+/// A reading of the scan: the first is the body as it is; the others, tried when a
+/// rig fails its self-check, part limbs that touch (see [`extract_parted`]).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct Reading {
+    /// The grid's cells across the body, as a multiple of the default.
+    pub grid_factor: f32,
+    /// Outer cells peeled off the solid, in cells.
+    pub peel: f32,
+    /// Whether the solid was cut along the surface's seams.
+    pub parted_at_seams: bool,
+    /// Whether contacts found in the region tree were cut and the body sliced again.
+    pub contacts_cut: bool,
+    /// Whether the extremities were named without the head's width rule.
+    pub relaxed_naming: bool,
+}
+
+impl Default for Reading {
+    fn default() -> Self {
+        Reading {
+            grid_factor: 1.0,
+            peel: 0.0,
+            parted_at_seams: false,
+            contacts_cut: false,
+            relaxed_naming: false,
+        }
+    }
+}
+
+impl Reading {
+    /// The body as it is, at the default grid.
+    pub fn is_first(&self) -> bool {
+        *self == Reading::default()
+    }
 }
 
 /// Why no skeleton could be made.
@@ -146,13 +183,15 @@ pub fn extract_parted(
     // The first skeleton the self-check rejected. Once there is one, the attempts after
     // it only look for a better one: their own failures no longer refuse the scan.
     let mut rejected: Option<SkeletonResult> = None;
-    let mut offer = |r: SkeletonResult, rejected: &mut Option<SkeletonResult>| {
-        if accept(&r) {
-            return Some(r);
-        }
-        rejected.get_or_insert(r);
-        None
-    };
+    let mut offer =
+        |mut r: SkeletonResult, reading: Reading, rejected: &mut Option<SkeletonResult>| {
+            r.reading = reading;
+            if accept(&r) {
+                return Some(r);
+            }
+            rejected.get_or_insert(r);
+            None
+        };
     let mut first_error = None;
     let mut fallback: Option<SkeletonResult> = None;
     // The body as it is first; then cut along the surface's seams (parts that touch,
@@ -165,12 +204,10 @@ pub fn extract_parted(
         (1.0f32, 0.0f32, false),
         (1.0, 0.0, true),
         (1.0, 1.5, true),
-        (1.5, 0.0, true),
         (1.5, 0.0, false),
         (2.0, 0.0, false),
         (1.0, 1.5, false),
         (1.0, 2.5, false),
-        (1.0, 2.5, true),
     ];
 
     for (factor, peel, cut) in readings.into_iter().filter(|r| parted || !r.2) {
@@ -179,6 +216,12 @@ pub fn extract_parted(
             ..*params
         };
         let seams = if cut { seams } else { &[] };
+        let reading = Reading {
+            grid_factor: factor,
+            peel,
+            parted_at_seams: cut,
+            ..Reading::default()
+        };
         // A shape that does not even decompose (flat, sparse, torn open) is refused at
         // once: the retries are for limbs fused by contact, not for those.
         let stages = match decompose_peeled(points, seams, &p, peel) {
@@ -190,7 +233,7 @@ pub fn extract_parted(
         let (stages, naming) = name_extremities(stages, true, &p);
         let stages = match naming {
             Ok(topo) => match skeletonize_named(points, stages, topo, &p) {
-                Ok(r) => match offer(r, &mut rejected) {
+                Ok(r) => match offer(r, reading, &mut rejected) {
                     Some(r) => return Ok(r),
                     None => continue,
                 },
@@ -207,7 +250,7 @@ pub fn extract_parted(
             }
             Err(e) => {
                 first_error.get_or_insert(SkeletonError(e.message));
-                keep_relaxed(points, &stages, &p, &mut fallback);
+                keep_relaxed(points, &stages, &p, reading, &mut fallback);
                 stages
             }
         };
@@ -246,18 +289,31 @@ pub fn extract_parted(
         let (stages, naming) = name_extremities(stages, true, &p);
         match naming {
             Ok(topo) => {
+                let cut = Reading {
+                    contacts_cut: true,
+                    ..reading
+                };
                 if let Some(r) = skeletonize_named(points, stages, topo, &p)
                     .ok()
-                    .and_then(|r| offer(r, &mut rejected))
+                    .and_then(|r| offer(r, cut, &mut rejected))
                 {
                     return Ok(r);
                 }
             }
-            Err(_) => keep_relaxed(points, &stages, &p, &mut fallback),
+            Err(_) => {
+                let cut = Reading {
+                    contacts_cut: true,
+                    ..reading
+                };
+                keep_relaxed(points, &stages, &p, cut, &mut fallback)
+            }
         }
     }
     // The relaxed naming is the last reading; then the first rejected skeleton.
-    if let Some(r) = fallback.and_then(|r| offer(r, &mut rejected)) {
+    if let Some(r) = fallback.and_then(|r| {
+        let reading = r.reading;
+        offer(r, reading, &mut rejected)
+    }) {
         return Ok(r);
     }
     rejected.ok_or_else(|| first_error.unwrap_or_else(|| SkeletonError("no skeleton found".into())))
@@ -269,6 +325,7 @@ fn keep_relaxed(
     points: &[Vec3],
     stages: &Stages,
     params: &SkeletonParams,
+    reading: Reading,
     fallback: &mut Option<SkeletonResult>,
 ) {
     if fallback.is_some() {
@@ -282,7 +339,15 @@ fn keep_relaxed(
         false,
         up,
     ) {
-        *fallback = skeletonize_named(points, stages.clone(), topo, params).ok();
+        *fallback = skeletonize_named(points, stages.clone(), topo, params)
+            .ok()
+            .map(|mut r| {
+                r.reading = Reading {
+                    relaxed_naming: true,
+                    ..reading
+                };
+                r
+            });
     }
 }
 
@@ -511,6 +576,7 @@ fn cut_seams(
         .map(|s| Seam {
             a: frame.to_local(s.a),
             b: frame.to_local(s.b),
+            ..*s
         })
         .collect();
     let cells = seams::seam_cells(grid, &local);
@@ -679,6 +745,7 @@ fn skeletonize_named(
         height,
         unit,
         to_metres,
+        reading: Reading::default(),
     })
 }
 
