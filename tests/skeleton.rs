@@ -172,3 +172,54 @@ fn every_shared_case_and_input_gives_a_human_skeleton() {
         failures.join("\n")
     );
 }
+
+/// The seams of a real mesh lie where it touches itself: on `neutral_arms_forward` the
+/// hands meet in front of the chest, and every seam between parts far apart along the
+/// surface (a quarter of the height or more) lies at the hands; on the A-pose, whose
+/// limbs touch nothing, there is none.
+#[test]
+fn a_meshs_seams_lie_where_it_touches_itself() {
+    let Some(dir) = shared_cases() else {
+        eprintln!("../shared is absent: skipped");
+        return;
+    };
+    let truth: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.join("neutral_arms_forward.joints.json")).expect("joints"),
+    )
+    .expect("joints json");
+    let height = truth["height"].as_f64().expect("height") as f32;
+    let joint = |name: &str| {
+        let v: Vec<f32> = truth["joints"][name]
+            .as_array()
+            .expect("joint")
+            .iter()
+            .map(|x| x.as_f64().unwrap_or(f64::NAN) as f32)
+            .collect();
+        Vec3::new(v[0], v[1], v[2])
+    };
+    let hands = [joint("leftHand"), joint("rightHand")];
+    let far = |g: &slicerig::geometry::Geometry| -> Vec<slicerig::seams::Seam> {
+        slicerig::pipeline::surface_seams(g, &slicing_points(g))
+            .into_iter()
+            .filter(|s| s.along >= 0.25 * height)
+            .collect()
+    };
+    let seams = far(&load(&dir.join("neutral_arms_forward.obj")));
+    assert!(
+        seams.len() >= 20,
+        "only {} seams where the hands meet",
+        seams.len()
+    );
+    for s in &seams {
+        let to_hand = hands
+            .iter()
+            .map(|h| (s.a - *h).length())
+            .fold(f32::INFINITY, f32::min);
+        assert!(
+            to_hand <= 0.15 * height,
+            "a seam {:.0} % of the height from both hands: {s:?}",
+            100.0 * to_hand / height
+        );
+    }
+    assert!(far(&load(&dir.join("neutral_apose.obj"))).is_empty());
+}
