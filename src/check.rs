@@ -162,6 +162,7 @@ pub fn check_rig(rig: &Rig, ev: &Evidence) -> RigCheck {
     checks.extend(side_checks(rig, ev.skeleton));
     checks.extend(spine_checks(rig));
     checks.extend(limb_checks(ev.skeleton));
+    checks.push(arms_hang_check(ev.skeleton, rig));
     checks.extend(ev.user_up.map(|u| head_up_check(rig, u)));
     checks.push(density_check(ev));
     let confidence = checks.iter().map(|c| c.score).fold(1.0f32, f32::min);
@@ -414,6 +415,62 @@ fn density_check(ev: &Evidence) -> Check {
     )
 }
 
+/// An arm whose chain leaves the torso low — below the chest's middle — hangs down from
+/// there: an arm resting against the side joins the torso low and runs down to the
+/// hand. A hand resting on a hip or a thigh joins the arm to the body at the hand, and
+/// the slices then reach the arm from the hand: its chain leaves the waist and climbs to
+/// the elbow, where the hand gets placed. Measured: how far the higher such arm's end
+/// rises above where its chain leaves the torso, in height.
+fn arms_hang_check(sk: &CurveSkeleton, rig: &Rig) -> Check {
+    let h = rig.height.max(f32::MIN_POSITIVE);
+    let torso = sk.chain_points(&sk.torso);
+    let mut along = vec![0.0f32];
+    for w in torso.windows(2) {
+        along.push(along.last().copied().unwrap_or(0.0) + (w[1] - w[0]).length());
+    }
+    let total = along.last().copied().unwrap_or(0.0).max(f32::MIN_POSITIVE);
+    let mut rise = f32::NEG_INFINITY;
+    for (i, arm) in sk.arms.iter().enumerate() {
+        let Some(&first) = arm.nodes.first() else {
+            continue;
+        };
+        let start = sk.nodes[first].position;
+        // Where along the torso (0 pelvis, 1 neck) the chain leaves it.
+        let at = torso
+            .iter()
+            .zip(&along)
+            .min_by(|a, b| {
+                (*a.0 - start)
+                    .length_squared()
+                    .total_cmp(&(*b.0 - start).length_squared())
+            })
+            .map_or(1.0, |(_, &s)| s / total);
+        if at < 0.5 {
+            rise = rise.max((sk.tips[1 + i] - start).dot(rig.up) / h);
+        }
+    }
+    let low = rise.is_finite();
+    // Both arms leave the chest: nothing to measure, scored as a hanging arm.
+    let rise = if low { rise } else { -0.1 };
+    // The limit leaves room for an arm held forward whose chain joins the torso low (a
+    // walking arm: up to 6 % above on the dev scans); a climb to the elbow is 17–28 %.
+    at_most(
+        "arms_hang_from_a_low_start",
+        rise,
+        0.1,
+        -0.1,
+        if low {
+            format!(
+                "an arm leaving the lower torso ends {:.0} % of height {} where it leaves it",
+                100.0 * rise.abs(),
+                if rise > 0.0 { "above" } else { "below" }
+            )
+        } else {
+            "both arms leave the upper torso".to_string()
+        },
+    )
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -494,6 +551,24 @@ mod tests {
             points: 100_000,
         };
         check_rig(rig, &ev)
+    }
+
+    #[test]
+    fn an_arm_leaving_the_waist_must_hang_down_from_it() {
+        let v = Vec3::new;
+        let arms_hang = |arm: &[Vec3]| {
+            let sk = crate::humanoid::tests::stick_skeleton(arm);
+            let rig = crate::humanoid::build_rig(&sk, Vec3::Y, Vec3::Z, 1.8);
+            arms_hang_check(&sk, &rig)
+        };
+        // An arm against the side: its chain leaves the torso low and runs down.
+        let resting = arms_hang(&[v(0.0, 1.1, 0.0), v(0.2, 1.08, 0.0), v(0.24, 0.85, 0.0)]);
+        assert!(resting.passed, "{}", resting.detail);
+        // A hand on the hip: the chain leaves the waist at the hand and climbs to the
+        // elbow.
+        let akimbo = arms_hang(&[v(0.0, 1.1, 0.0), v(0.2, 1.1, -0.02), v(0.32, 1.45, -0.1)]);
+        assert!(!akimbo.passed, "{}", akimbo.detail);
+        assert!(akimbo.detail.contains("above"), "{}", akimbo.detail);
     }
 
     #[test]
