@@ -114,6 +114,17 @@ fn main() {
         big.positions.len(),
         t * 1e3
     );
+    // The surface's seams, found only when a mesh's first reading fails.
+    let mesh_pts = pipeline::slicing_points(&mesh);
+    let (t, _) = best_of(5, || pipeline::surface_seams(&mesh, &mesh_pts));
+    println!("| seams of the 13k-vertex mesh | {:.1} ms |", t * 1e3);
+    let big_pts = pipeline::slicing_points(&big);
+    let (t, _) = best_of(3, || pipeline::surface_seams(&big, &big_pts));
+    println!(
+        "| seams of the {}-vertex mesh | {:.1} ms |",
+        big.positions.len(),
+        t * 1e3
+    );
     let opts = RigOptions {
         params,
         naming: slicerig::humanoid::Naming::Vrm,

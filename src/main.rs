@@ -651,6 +651,7 @@ fn inspect_cmd(input: &Path, json: bool, params: &ParamArgs) -> Result<()> {
                 "self-check  confidence {:.2}, {verdict}",
                 r.check.confidence
             );
+            println!("reading     {}", sk.reading);
         }
     }
     found.map(|_| ())

@@ -63,8 +63,8 @@ pub fn skeleton_of(
     params: &SkeletonParams,
 ) -> Result<(Vec<Vec3>, SkeletonResult)> {
     let pts = slicing_points(g);
-    let seams = surface_seams(g, &pts);
-    let r = skeleton::extract(&pts, &seams, params).map_err(|e| Error::bad_input(path, e.0))?;
+    let r = skeleton::extract_parted(&pts, &|| surface_seams(g, &pts), params, &mut |_| true)
+        .map_err(|e| Error::bad_input(path, e.0))?;
     Ok((pts, r))
 }
 
@@ -248,18 +248,22 @@ pub fn rig_of(path: &Path, geometry: &Geometry, opts: &RigOptions) -> Result<Rig
     // that challenges a passing one and fails leaves it the last that passed), the
     // first offered is the one returned when none passed.
     let (mut first, mut last) = (None, None);
-    let seams = surface_seams(geometry, &pts);
-    let sk = skeleton::extract_parted(&pts, &seams, &opts.params, &mut |sk| {
-        let assembled = assemble(geometry, &pts, sk, opts);
-        let passed = assembled.2.passed();
-        if first.is_none() {
-            first = Some(assembled.clone());
-        }
-        if passed {
-            last = Some(assembled);
-        }
-        passed
-    })
+    let sk = skeleton::extract_parted(
+        &pts,
+        &|| surface_seams(geometry, &pts),
+        &opts.params,
+        &mut |sk| {
+            let assembled = assemble(geometry, &pts, sk, opts);
+            let passed = assembled.2.passed();
+            if first.is_none() {
+                first = Some(assembled.clone());
+            }
+            if passed {
+                last = Some(assembled);
+            }
+            passed
+        },
+    )
     .map_err(|e| Error::bad_input(path, format!("{}{}", e.0, sparse_hint(pts.len()))))?;
     let (rig, stature, check) = match last.filter(|a| a.2.passed()).or(first) {
         Some(a) => a,

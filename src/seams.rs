@@ -178,6 +178,9 @@ pub struct Seam {
 /// Landmarks for the lower bounds on surface distance.
 const LANDMARKS: usize = 12;
 
+/// Points above which the seams are looked for on a thinned sample.
+const DENSE: usize = 50_000;
+
 /// Seams kept per point: to its nearest partners across the contact, so that a
 /// contact between a fine and a coarse part of the mesh is covered from both sides.
 const PARTNERS: usize = 3;
@@ -215,7 +218,16 @@ pub fn seams(graph: &SurfaceGraph, reach: f32, min_apart: f32) -> Vec<Seam> {
             .map(|d| (d[u] - d[v]).abs())
             .fold(0.0f32, f32::max)
     };
-    let idx: Vec<usize> = (0..graph.len()).filter(|&i| main[i]).collect();
+    // A dense mesh (a scan's million vertices) would hold hundreds of partners per
+    // point: above `DENSE` points, one per cube a third of `reach` wide, as no seam needs
+    // finer sampling than the grid it cuts. Below, every point (a hand's few vertices
+    // are what covers its contact).
+    let mut idx: Vec<usize> = (0..graph.len()).filter(|&i| main[i]).collect();
+    if idx.len() > DENSE {
+        let cube = reach / 3.0;
+        let mut seen = std::collections::HashSet::new();
+        idx.retain(|&i| seen.insert((graph.positions[i] / cube).floor().as_ivec3().to_array()));
+    }
     let pts: Vec<[f32; 3]> = idx.iter().map(|&i| graph.positions[i].to_array()).collect();
     let tree: ImmutableKdTree<f32, 3> = ImmutableKdTree::new_from_slice(&pts);
     idx.par_iter()

@@ -118,6 +118,33 @@ impl Reading {
     }
 }
 
+/// In a few words: "the body as it is", or what was changed, e.g. "cut along the
+/// surface's seams, peeled 1.5 cells".
+impl std::fmt::Display for Reading {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        if self.is_first() {
+            return write!(f, "the body as it is");
+        }
+        let mut parts: Vec<String> = Vec::new();
+        if self.parted_at_seams {
+            parts.push("cut along the surface's seams".into());
+        }
+        if self.grid_factor != 1.0 {
+            parts.push(format!("a {}x finer grid", self.grid_factor));
+        }
+        if self.peel > 0.0 {
+            parts.push(format!("peeled {} cells", self.peel));
+        }
+        if self.contacts_cut {
+            parts.push("contacts cut".into());
+        }
+        if self.relaxed_naming {
+            parts.push("the head named without its width rule".into());
+        }
+        write!(f, "{}", parts.join(", "))
+    }
+}
+
 /// Why no skeleton could be made.
 #[derive(Debug, Clone)]
 pub struct SkeletonError(pub String);
@@ -156,7 +183,7 @@ pub fn extract(
     seams: &[Seam],
     params: &SkeletonParams,
 ) -> Result<SkeletonResult, SkeletonError> {
-    extract_parted(points, seams, params, &mut |_| true)
+    extract_parted(points, &|| seams.to_vec(), params, &mut |_| true)
 }
 
 /// [`extract`], where each skeleton found is offered to `accept` (the rig's self-check)
@@ -168,18 +195,20 @@ pub fn extract_accepted(
     params: &SkeletonParams,
     accept: &mut dyn FnMut(&SkeletonResult) -> bool,
 ) -> Result<SkeletonResult, SkeletonError> {
-    extract_parted(points, &[], params, accept)
+    extract_parted(points, &Vec::new, params, accept)
 }
 
-/// [`extract_accepted`] on a solid first cut along the surface's `seams` (in the
-/// input's frame, see [`crate::seams`]): parts that only touch are parted before the
-/// body is sliced.
+/// [`extract_accepted`] with the surface's seams ([`crate::seams`], input frame) as
+/// further readings: when the body as it is fails, the solid is cut along them, so
+/// parts that only touch are parted before it is sliced again. `seams` is called once,
+/// and only if the first reading fails.
 pub fn extract_parted(
     points: &[Vec3],
-    seams: &[Seam],
+    seams: &dyn Fn() -> Vec<Seam>,
     params: &SkeletonParams,
     accept: &mut dyn FnMut(&SkeletonResult) -> bool,
 ) -> Result<SkeletonResult, SkeletonError> {
+    let found = std::cell::OnceCell::new();
     // The first skeleton the self-check rejected. Once there is one, the attempts after
     // it only look for a better one: their own failures no longer refuse the scan.
     let mut rejected: Option<SkeletonResult> = None;
@@ -199,7 +228,6 @@ pub fn extract_parted(
     // clears the wedge around a contact's rim; then finer grids; then, as a last resort,
     // peeling the body's outer cells — a contact is shallow, a real joint deep — which
     // costs the thin ends of limbs.
-    let parted = !seams.is_empty();
     let readings = [
         (1.0f32, 0.0f32, false),
         (1.0, 0.0, true),
@@ -210,12 +238,19 @@ pub fn extract_parted(
         (1.0, 2.5, false),
     ];
 
-    for (factor, peel, cut) in readings.into_iter().filter(|r| parted || !r.2) {
+    for (factor, peel, cut) in readings {
         let p = SkeletonParams {
             grid_cells: (params.grid_cells as f32 * factor) as usize,
             ..*params
         };
-        let seams = if cut { seams } else { &[] };
+        let seams: &[Seam] = if cut {
+            match found.get_or_init(seams).as_slice() {
+                [] => continue,
+                s => s,
+            }
+        } else {
+            &[]
+        };
         let reading = Reading {
             grid_factor: factor,
             peel,

@@ -435,6 +435,12 @@ fn the_sample_passes_its_self_check() {
         v["self_check"]["confidence"].as_f64().unwrap_or(0.0) > 0.5,
         "{v}"
     );
+    // Rigged from the body as it is: the first reading, nothing cut or peeled.
+    let reading = &v["reading"];
+    assert_eq!(reading["grid_factor"].as_f64(), Some(1.0), "{v}");
+    assert_eq!(reading["peel"].as_f64(), Some(0.0), "{v}");
+    assert_eq!(reading["parted_at_seams"], false, "{v}");
+    assert_eq!(reading["contacts_cut"], false, "{v}");
 }
 
 /// A given up names the extremities: upside down for the scan, the rig is refused with
