@@ -3,7 +3,9 @@
 //! Stages, one module each, plain data in and out:
 //! [`io`] → [`normalize`] (§4.1) → [`voxel`] → [`slice`] (§4.2) → [`regions`] (§4.2)
 //! → [`graph`] (labels, §4.3) → [`refine`] (§4.3–4.4) → [`humanoid`] → [`check`] (the
-//! self-check) → [`skin`] → [`export`]. [`skeleton`] and [`pipeline`] wire them; [`debug`] draws each stage.
+//! self-check) → [`skin`] → [`export`]. [`skeleton`] and [`pipeline`] wire them;
+//! [`readings`] reads a scan again when its rig fails (cut along [`seams`], finer grids,
+//! peeling, [`contact`] cuts); [`debug`] draws each stage.
 
 pub mod batch;
 pub mod bvh;
@@ -19,6 +21,7 @@ pub mod humanoid;
 pub mod io;
 pub mod normalize;
 pub mod pipeline;
+pub mod readings;
 pub mod refine;
 pub mod regions;
 pub mod seams;

@@ -1,0 +1,293 @@
+//! The readings of a scan — going beyond §4.2, whose single slicing assumes the limbs
+//! apart. The body as it is is read first; when its rig fails the self-check, the scan
+//! is read again: cut along the surface's seams, on finer grids, peeled, with contacts
+//! in the region tree cut, with the head named without its width rule. The first
+//! reading whose rig passes is taken; which one it was travels with the skeleton.
+
+use crate::graph;
+use crate::seams::Seam;
+use crate::skeleton::{
+    cut_contacts, decompose_peeled, local_up, name_extremities, reslice, skeletonize_named,
+    SkeletonError, SkeletonParams, SkeletonResult, Stages,
+};
+use glam::Vec3;
+
+/// A reading of the scan: the first is the body as it is; the others, tried when a
+/// rig fails its self-check, part limbs that touch (see [`extract_parted`]).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct Reading {
+    /// The grid's cells across the body, as a multiple of the default.
+    pub grid_factor: f32,
+    /// Outer cells peeled off the solid, in cells.
+    pub peel: f32,
+    /// Whether the solid was cut along the surface's seams.
+    pub parted_at_seams: bool,
+    /// Whether contacts found in the region tree were cut and the body sliced again.
+    pub contacts_cut: bool,
+    /// Whether the extremities were named without the head's width rule.
+    pub relaxed_naming: bool,
+}
+
+impl Default for Reading {
+    fn default() -> Self {
+        Reading {
+            grid_factor: 1.0,
+            peel: 0.0,
+            parted_at_seams: false,
+            contacts_cut: false,
+            relaxed_naming: false,
+        }
+    }
+}
+
+impl Reading {
+    /// The body as it is, at the default grid.
+    pub fn is_first(&self) -> bool {
+        *self == Reading::default()
+    }
+}
+
+/// In a few words: "the body as it is", or what was changed, e.g. "cut along the
+/// surface's seams, peeled 1.5 cells".
+impl std::fmt::Display for Reading {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        if self.is_first() {
+            return write!(f, "the body as it is");
+        }
+        let mut parts: Vec<String> = Vec::new();
+        if self.parted_at_seams {
+            parts.push("cut along the surface's seams".into());
+        }
+        if self.grid_factor != 1.0 {
+            parts.push(format!("a {}x finer grid", self.grid_factor));
+        }
+        if self.peel > 0.0 {
+            parts.push(format!("peeled {} cells", self.peel));
+        }
+        if self.contacts_cut {
+            parts.push("contacts cut".into());
+        }
+        if self.relaxed_naming {
+            parts.push("the head named without its width rule".into());
+        }
+        write!(f, "{}", parts.join(", "))
+    }
+}
+
+/// Extracts the curve skeleton of a human from surface points (any frame, any unit).
+///
+/// Limbs that nearly touch (a raised arm beside the head) fuse at a coarse grid; when
+/// no human structure comes out, the grid is refined (as far as the points' density
+/// allows) and the extraction tried again. The first error is reported if all fail.
+///
+/// Every attempt names the extremities strictly (the head must end wider than the
+/// hands). The first naming that passes all but that rule is kept aside and taken only
+/// when no attempt gives a strict one (it may take a raised hand for a head whose own
+/// end is fused with the arm).
+pub fn extract(
+    points: &[Vec3],
+    seams: &[Seam],
+    params: &SkeletonParams,
+) -> Result<SkeletonResult, SkeletonError> {
+    extract_parted(points, &|| seams.to_vec(), params, &mut |_| true)
+}
+
+/// [`extract`], where each skeleton found is offered to `accept` (the rig's self-check)
+/// and a rejected one makes the next attempt run (finer grids, peeling, contact cuts).
+/// When every skeleton found is rejected, the first of them is returned, for the caller
+/// to report why.
+pub fn extract_accepted(
+    points: &[Vec3],
+    params: &SkeletonParams,
+    accept: &mut dyn FnMut(&SkeletonResult) -> bool,
+) -> Result<SkeletonResult, SkeletonError> {
+    extract_parted(points, &Vec::new, params, accept)
+}
+
+/// [`extract_accepted`] with the surface's seams ([`crate::seams`], input frame) as
+/// further readings: when the body as it is fails, the solid is cut along them, so
+/// parts that only touch are parted before it is sliced again. `seams` is called once,
+/// and only if the first reading fails.
+pub fn extract_parted(
+    points: &[Vec3],
+    seams: &dyn Fn() -> Vec<Seam>,
+    params: &SkeletonParams,
+    accept: &mut dyn FnMut(&SkeletonResult) -> bool,
+) -> Result<SkeletonResult, SkeletonError> {
+    let found = std::cell::OnceCell::new();
+    // The first skeleton the self-check rejected. Once there is one, the attempts after
+    // it only look for a better one: their own failures no longer refuse the scan.
+    let mut rejected: Option<SkeletonResult> = None;
+    let mut offer =
+        |mut r: SkeletonResult, reading: Reading, rejected: &mut Option<SkeletonResult>| {
+            r.reading = reading;
+            if accept(&r) {
+                return Some(r);
+            }
+            rejected.get_or_insert(r);
+            None
+        };
+    let mut first_error = None;
+    let mut fallback: Option<SkeletonResult> = None;
+    // The body as it is first; then cut along the surface's seams (parts that touch,
+    // parted where the surface says they are apart), alone and with a shallow peel that
+    // clears the wedge around a contact's rim; then finer grids; then, as a last resort,
+    // peeling the body's outer cells — a contact is shallow, a real joint deep — which
+    // costs the thin ends of limbs.
+    let readings = [
+        (1.0f32, 0.0f32, false),
+        (1.0, 0.0, true),
+        (1.0, 1.5, true),
+        (1.5, 0.0, false),
+        (2.0, 0.0, false),
+        (1.0, 1.5, false),
+        (1.0, 2.5, false),
+    ];
+
+    for (factor, peel, cut) in readings {
+        let p = SkeletonParams {
+            grid_cells: (params.grid_cells as f32 * factor) as usize,
+            ..*params
+        };
+        let seams: &[Seam] = if cut {
+            match found.get_or_init(seams).as_slice() {
+                [] => continue,
+                s => s,
+            }
+        } else {
+            &[]
+        };
+        let reading = Reading {
+            grid_factor: factor,
+            peel,
+            parted_at_seams: cut,
+            ..Reading::default()
+        };
+        // A shape that does not even decompose (flat, sparse, torn open) is refused at
+        // once: the retries are for limbs fused by contact, not for those.
+        let stages = match decompose_peeled(points, seams, &p, peel) {
+            Ok(s) => s,
+            Err(e) if first_error.is_none() && rejected.is_none() => return Err(e),
+            Err(_) => continue,
+        };
+        // Naming the extremities is cheap and tells whether limbs may be in contact.
+        let (stages, naming) = name_extremities(stages, true, &p);
+        let stages = match naming {
+            Ok(topo) => match skeletonize_named(points, stages, topo, &p) {
+                Ok(r) => match offer(r, reading, &mut rejected) {
+                    Some(r) => return Ok(r),
+                    None => continue,
+                },
+                Err(e) => {
+                    first_error.get_or_insert(e);
+                    continue;
+                }
+            },
+            // A shape that is not a human's at the first try (wandering limbs, no
+            // thighs) is refused at once: finer grids and cuts only part limbs that
+            // touch.
+            Err(e) if e.shapeless && first_error.is_none() && rejected.is_none() => {
+                return Err(SkeletonError(e.message));
+            }
+            Err(e) => {
+                first_error.get_or_insert(SkeletonError(e.message));
+                keep_relaxed(points, &stages, &p, reading, &mut fallback);
+                stages
+            }
+        };
+        // When limbs touch, cut the contacts (up to three rounds, each on the body
+        // sliced again) and try once more.
+        let Some(solid) = cut_contacts(&stages) else {
+            continue;
+        };
+        let kept: Vec<Vec3> = stages
+            .leaves
+            .iter()
+            .map(|&l| stages.regions[l].centre)
+            .collect();
+        let mut stages = stages;
+        let mut solid = Some(solid);
+        // Each round cuts what the previous slicing still shows touching.
+        for _round in 0..3 {
+            let Some(s) = solid.take() else { break };
+            if reslice(&mut stages, s).is_err() {
+                break;
+            }
+            solid = cut_contacts(&stages);
+        }
+        // A cut separates what touched; it must not lose an extremity that was there
+        // before (a cut through an arm can leave a stub that outranks the head).
+        let near = 0.06 * stages.extent;
+        let all_kept = kept.iter().all(|k| {
+            stages
+                .leaves
+                .iter()
+                .any(|&l| (stages.regions[l].centre - *k).length() <= near)
+        });
+        if !all_kept {
+            continue;
+        }
+        let (stages, naming) = name_extremities(stages, true, &p);
+        match naming {
+            Ok(topo) => {
+                let cut = Reading {
+                    contacts_cut: true,
+                    ..reading
+                };
+                if let Some(r) = skeletonize_named(points, stages, topo, &p)
+                    .ok()
+                    .and_then(|r| offer(r, cut, &mut rejected))
+                {
+                    return Ok(r);
+                }
+            }
+            Err(_) => {
+                let cut = Reading {
+                    contacts_cut: true,
+                    ..reading
+                };
+                keep_relaxed(points, &stages, &p, cut, &mut fallback)
+            }
+        }
+    }
+    // The relaxed naming is the last reading; then the first rejected skeleton.
+    if let Some(r) = fallback.and_then(|r| {
+        let reading = r.reading;
+        offer(r, reading, &mut rejected)
+    }) {
+        return Ok(r);
+    }
+    rejected.ok_or_else(|| first_error.unwrap_or_else(|| SkeletonError("no skeleton found".into())))
+}
+
+/// Keeps the skeleton of `stages` named without the head's width rule, when no other
+/// is kept yet and that naming passes.
+fn keep_relaxed(
+    points: &[Vec3],
+    stages: &Stages,
+    params: &SkeletonParams,
+    reading: Reading,
+    fallback: &mut Option<SkeletonResult>,
+) {
+    if fallback.is_some() {
+        return;
+    }
+    let up = local_up(stages, params);
+    if let Ok(topo) = graph::identify(
+        &stages.regions,
+        stages.root_region,
+        &stages.leaves,
+        false,
+        up,
+    ) {
+        *fallback = skeletonize_named(points, stages.clone(), topo, params)
+            .ok()
+            .map(|mut r| {
+                r.reading = Reading {
+                    relaxed_naming: true,
+                    ..reading
+                };
+                r
+            });
+    }
+}
