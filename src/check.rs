@@ -8,7 +8,7 @@
 //! joint placed by proportion on the wrong limb still fails.
 
 use crate::graph::{Chain, CurveSkeleton};
-use crate::humanoid::{Bone, Rig};
+use crate::humanoid::{Bone, Polyline, Rig};
 use crate::normalize::BodyFrame;
 use crate::voxel::Grid;
 use glam::{IVec3, Vec3};
@@ -122,10 +122,6 @@ fn at_most(name: &'static str, value: f32, limit: f32, good: f32, detail: String
     c.value = value;
     c.limit = limit;
     c
-}
-
-fn chain_length(sk: &CurveSkeleton, c: &Chain, tip: Vec3) -> f32 {
-    sk.chain_length(c, tip)
 }
 
 /// Median body radius over the inner half of a chain (upper arm, thigh).
@@ -326,7 +322,7 @@ fn spine_checks(rig: &Rig) -> Vec<Check> {
 
 /// Limbs by the skeleton's own lengths and widths, not the joints placed from them.
 fn limb_checks(sk: &CurveSkeleton) -> Vec<Check> {
-    let leg_len = |i: usize| chain_length(sk, &sk.legs[i], sk.tips[3 + i]);
+    let leg_len = |i: usize| sk.chain_length(&sk.legs[i], sk.tips[3 + i]);
     let [a0, a1] = sk.arm_lengths();
     let (l0, l1) = (leg_len(0), leg_len(1));
     let longer_leg = l0.max(l1).max(f32::MIN_POSITIVE);
@@ -339,7 +335,7 @@ fn limb_checks(sk: &CurveSkeleton) -> Vec<Check> {
         .first()
         .copied()
         .unwrap_or(sk.tips[0]);
-    let torso_to_legs = chain_length(sk, &sk.torso, neck_end) / longer_leg;
+    let torso_to_legs = sk.chain_length(&sk.torso, neck_end) / longer_leg;
     let thick = (root_radius(sk, &sk.legs[0]) + root_radius(sk, &sk.legs[1]))
         / (root_radius(sk, &sk.arms[0]) + root_radius(sk, &sk.arms[1])).max(f32::MIN_POSITIVE);
     vec![
@@ -423,12 +419,8 @@ fn density_check(ev: &Evidence) -> Check {
 /// rises above where its chain leaves the torso, in height.
 fn arms_hang_check(sk: &CurveSkeleton, rig: &Rig) -> Check {
     let h = rig.height.max(f32::MIN_POSITIVE);
-    let torso = sk.chain_points(&sk.torso);
-    let mut along = vec![0.0f32];
-    for w in torso.windows(2) {
-        along.push(along.last().copied().unwrap_or(0.0) + (w[1] - w[0]).length());
-    }
-    let total = along.last().copied().unwrap_or(0.0).max(f32::MIN_POSITIVE);
+    let torso = Polyline::new(sk.chain_points(&sk.torso));
+    let total = torso.length().max(f32::MIN_POSITIVE);
     let mut rise = f32::NEG_INFINITY;
     for (i, arm) in sk.arms.iter().enumerate() {
         let Some(&first) = arm.nodes.first() else {
@@ -437,14 +429,8 @@ fn arms_hang_check(sk: &CurveSkeleton, rig: &Rig) -> Check {
         let start = sk.nodes[first].position;
         // Where along the torso (0 pelvis, 1 neck) the chain leaves it.
         let at = torso
-            .iter()
-            .zip(&along)
-            .min_by(|a, b| {
-                (*a.0 - start)
-                    .length_squared()
-                    .total_cmp(&(*b.0 - start).length_squared())
-            })
-            .map_or(1.0, |(_, &s)| s / total);
+            .arc_at_nearest_vertex(start)
+            .map_or(1.0, |s| s / total);
         if at < 0.5 {
             rise = rise.max((sk.tips[1 + i] - start).dot(rig.up) / h);
         }

@@ -1,6 +1,7 @@
 //! Plain geometry shared by every stage.
 
 use glam::Vec3;
+use std::cmp::Ordering;
 
 /// A scan as read from disk: points, and triangles when the input is a mesh.
 #[derive(Clone, Debug, Default)]
@@ -31,4 +32,23 @@ pub fn closest_on_segment(p: Vec3, a: Vec3, b: Vec3) -> Vec3 {
 /// Distance from `p` to the segment a–b.
 pub fn segment_distance(p: Vec3, a: Vec3, b: Vec3) -> f32 {
     (closest_on_segment(p, a, b) - p).length()
+}
+
+/// A min-heap entry for Dijkstra's search: (distance, node). `BinaryHeap` pops the
+/// smallest distance first (ties by the smaller node).
+#[derive(Copy, Clone, PartialEq)]
+pub(crate) struct MinDist(pub f32, pub u32);
+
+impl Eq for MinDist {}
+
+impl PartialOrd for MinDist {
+    fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
+        Some(self.cmp(o))
+    }
+}
+
+impl Ord for MinDist {
+    fn cmp(&self, o: &Self) -> Ordering {
+        o.0.total_cmp(&self.0).then(o.1.cmp(&self.1))
+    }
 }

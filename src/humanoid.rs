@@ -230,13 +230,13 @@ pub fn link_parents(joints: &mut [Joint]) {
 }
 
 /// A polyline with arc-length lookups.
-struct Polyline {
+pub(crate) struct Polyline {
     pts: Vec<Vec3>,
     cum: Vec<f32>,
 }
 
 impl Polyline {
-    fn new(pts: Vec<Vec3>) -> Self {
+    pub(crate) fn new(pts: Vec<Vec3>) -> Self {
         let mut cum = vec![0.0];
         for w in pts.windows(2) {
             let last = *cum.last().unwrap_or(&0.0);
@@ -244,8 +244,20 @@ impl Polyline {
         }
         Polyline { pts, cum }
     }
-    fn length(&self) -> f32 {
+    pub(crate) fn length(&self) -> f32 {
         *self.cum.last().unwrap_or(&0.0)
+    }
+    /// The arc length at the vertex nearest `p` (none for an empty polyline).
+    pub(crate) fn arc_at_nearest_vertex(&self, p: Vec3) -> Option<f32> {
+        self.pts
+            .iter()
+            .zip(&self.cum)
+            .min_by(|a, b| {
+                (*a.0 - p)
+                    .length_squared()
+                    .total_cmp(&(*b.0 - p).length_squared())
+            })
+            .map(|(_, &s)| s)
     }
     /// The point at arc length `s` (clamped; extrapolated linearly past the ends).
     fn at(&self, s: f32) -> Vec3 {

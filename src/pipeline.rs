@@ -244,10 +244,9 @@ fn assemble(
 /// file.
 pub fn rig_of(path: &Path, geometry: &Geometry, opts: &RigOptions) -> Result<Rigged> {
     let pts = slicing_points(geometry);
-    // The rigs the self-check saw: the last that passed is the one taken (a reading
-    // that challenges a passing one and fails leaves it the last that passed), the
-    // first offered is the one returned when none passed.
-    let (mut first, mut last) = (None, None);
+    // The rigs the self-check saw: the one that passed is taken (extraction stops at
+    // it); the first offered is the one returned when none passed.
+    let (mut first, mut accepted) = (None, None);
     let sk = skeleton::extract_parted(
         &pts,
         &|| surface_seams(geometry, &pts),
@@ -259,13 +258,13 @@ pub fn rig_of(path: &Path, geometry: &Geometry, opts: &RigOptions) -> Result<Rig
                 first = Some(assembled.clone());
             }
             if passed {
-                last = Some(assembled);
+                accepted = Some(assembled);
             }
             passed
         },
     )
     .map_err(|e| Error::bad_input(path, format!("{}{}", e.0, sparse_hint(pts.len()))))?;
-    let (rig, stature, check) = match last.filter(|a| a.2.passed()).or(first) {
+    let (rig, stature, check) = match accepted.or(first) {
         Some(a) => a,
         None => assemble(geometry, &pts, &sk, opts),
     };

@@ -228,12 +228,12 @@ pub fn extract_parted(
             continue;
         }
         let (stages, naming) = name_extremities(stages, true, &p);
+        let cut = Reading {
+            contacts_cut: true,
+            ..reading
+        };
         match naming {
             Ok(topo) => {
-                let cut = Reading {
-                    contacts_cut: true,
-                    ..reading
-                };
                 if let Some(r) = skeletonize_named(points, stages, topo, &p)
                     .ok()
                     .and_then(|r| offer(r, cut, &mut rejected))
@@ -241,13 +241,7 @@ pub fn extract_parted(
                     return Ok(r);
                 }
             }
-            Err(_) => {
-                let cut = Reading {
-                    contacts_cut: true,
-                    ..reading
-                };
-                keep_relaxed(points, &stages, &p, cut, &mut fallback)
-            }
+            Err(_) => keep_relaxed(points, &stages, &p, cut, &mut fallback),
         }
     }
     // The relaxed naming is the last reading; then the first rejected skeleton.

@@ -12,7 +12,7 @@
 //! inequality: |d(l, u) − d(l, v)| ≤ d(u, v) for any landmark l), the landmarks spread
 //! over the surface by farthest-point sampling, so they fall on the extremities first.
 
-use std::cmp::Ordering;
+use crate::geometry::MinDist;
 use std::collections::BinaryHeap;
 
 use glam::Vec3;
@@ -96,8 +96,8 @@ impl SurfaceGraph {
         let mut dist = vec![f32::INFINITY; self.len()];
         let mut heap = BinaryHeap::new();
         dist[source] = 0.0;
-        heap.push(Entry(0.0, source as u32));
-        while let Some(Entry(d, i)) = heap.pop() {
+        heap.push(MinDist(0.0, source as u32));
+        while let Some(MinDist(d, i)) = heap.pop() {
             let i = i as usize;
             if d > dist[i] {
                 continue;
@@ -107,7 +107,7 @@ impl SurfaceGraph {
                 let nd = d + (self.positions[j] - self.positions[i]).length();
                 if nd < dist[j] {
                     dist[j] = nd;
-                    heap.push(Entry(nd, j as u32));
+                    heap.push(MinDist(nd, j as u32));
                 }
             }
         }
@@ -144,24 +144,6 @@ impl SurfaceGraph {
             next_label += 1;
         }
         label.iter().map(|&l| l == best.1 && n > 0).collect()
-    }
-}
-
-/// A min-heap entry: (distance, point).
-#[derive(PartialEq)]
-struct Entry(f32, u32);
-
-impl Eq for Entry {}
-
-impl PartialOrd for Entry {
-    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
-        Some(self.cmp(other))
-    }
-}
-
-impl Ord for Entry {
-    fn cmp(&self, other: &Self) -> Ordering {
-        other.0.total_cmp(&self.0).then(other.1.cmp(&self.1))
     }
 }
 

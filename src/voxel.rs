@@ -4,8 +4,8 @@
 //! This is the "grid" of the paper's grid growth (§4.2, Fig. 5), lifted to 3-D so that
 //! one grid serves the horizontal slices and the adaptive ones alike.
 
+use crate::geometry::MinDist;
 use glam::{IVec3, Vec3};
-use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 
 /// The 26 neighbour offsets with their lengths in voxels.
@@ -296,20 +296,6 @@ pub fn bridge_gaps_labelled(
     }
 }
 
-#[derive(Copy, Clone, PartialEq)]
-struct Item(f32, u32);
-impl Eq for Item {}
-impl PartialOrd for Item {
-    fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
-        Some(self.cmp(o))
-    }
-}
-impl Ord for Item {
-    fn cmp(&self, o: &Self) -> Ordering {
-        o.0.total_cmp(&self.0).then(o.1.cmp(&self.1))
-    }
-}
-
 /// Shortest paths through the set cells (26-neighbourhood, Euclidean steps) from
 /// the sources. Returns the distance in cell units (`f32::INFINITY` where
 /// unreachable) and each cell's predecessor on its shortest path (`u32::MAX` for a
@@ -321,9 +307,9 @@ pub fn dijkstra(grid: &Grid, set: &[bool], sources: &[usize]) -> (Vec<f32>, Vec<
     let mut heap = BinaryHeap::new();
     for &s in sources {
         dist[s] = 0.0;
-        heap.push(Item(0.0, s as u32));
+        heap.push(MinDist(0.0, s as u32));
     }
-    while let Some(Item(d, i)) = heap.pop() {
+    while let Some(MinDist(d, i)) = heap.pop() {
         let i = i as usize;
         if d > dist[i] {
             continue;
@@ -342,7 +328,7 @@ pub fn dijkstra(grid: &Grid, set: &[bool], sources: &[usize]) -> (Vec<f32>, Vec<
             if nd < dist[j] {
                 dist[j] = nd;
                 pred[j] = i as u32;
-                heap.push(Item(nd, j as u32));
+                heap.push(MinDist(nd, j as u32));
             }
         }
     }
