@@ -159,6 +159,7 @@ pub fn check_rig(rig: &Rig, ev: &Evidence) -> RigCheck {
     checks.extend(spine_checks(rig));
     checks.extend(limb_checks(ev.skeleton));
     checks.push(arms_hang_check(ev.skeleton, rig));
+    checks.extend(bend_checks(rig));
     checks.extend(ev.user_up.map(|u| head_up_check(rig, u)));
     checks.push(density_check(ev));
     let confidence = checks.iter().map(|c| c.score).fold(1.0f32, f32::min);
@@ -328,6 +329,7 @@ fn limb_checks(sk: &CurveSkeleton) -> Vec<Check> {
     let longer_leg = l0.max(l1).max(f32::MIN_POSITIVE);
     let legs_alike = l0.min(l1) / longer_leg;
     let arms_to_legs = a0.max(a1) / longer_leg;
+    let shorter_arm = a0.min(a1) / longer_leg;
     // The torso, crotch to neck, is shorter than a leg (0.41–0.90 of the longer leg on
     // every right rig here); a quadruped's body is longer than its legs.
     let neck_end = sk
@@ -339,10 +341,13 @@ fn limb_checks(sk: &CurveSkeleton) -> Vec<Check> {
     let thick = (root_radius(sk, &sk.legs[0]) + root_radius(sk, &sk.legs[1]))
         / (root_radius(sk, &sk.arms[0]) + root_radius(sk, &sk.arms[1])).max(f32::MIN_POSITIVE);
     vec![
+        // Legs are alike within a few per cent; their chains, read through bent knees
+        // and over feet, 0.70–1.00 on right rigs. A chain that lost its thigh to the
+        // torso or its shin to the other leg measures 0.26–0.63.
         at_least(
             "legs_alike",
             legs_alike,
-            0.55,
+            0.65,
             0.9,
             format!("the shorter leg {:.0} % of the longer", 100.0 * legs_alike),
         ),
@@ -354,6 +359,19 @@ fn limb_checks(sk: &CurveSkeleton) -> Vec<Check> {
             format!(
                 "the longer arm {:.0} % of the longer leg",
                 100.0 * arms_to_legs
+            ),
+        ),
+        // An arm runs from the torso to the fingertips: 0.57–1.07 of the longer leg on
+        // every right rig here; a chain that stops at the elbow or the wrist (its hand
+        // fused to a hip or a thigh and cut away) measures 0.31–0.48.
+        at_least(
+            "arms_reach_the_hands",
+            shorter_arm,
+            0.5,
+            0.7,
+            format!(
+                "the shorter arm {:.0} % of the longer leg",
+                100.0 * shorter_arm
             ),
         ),
         at_most(
@@ -457,6 +475,68 @@ fn arms_hang_check(sk: &CurveSkeleton, rig: &Rig) -> Check {
     )
 }
 
+/// The interior angle at a limb's middle joint (degrees) and its upper bone's length
+/// over its lower bone's.
+fn limb_shape(rig: &Rig, [a, b, c]: [Bone; 3]) -> (f32, f32) {
+    let (_, pos) = height_and_pos(rig);
+    let (pa, pb, pc) = (pos(a), pos(b), pos(c));
+    let (upper, lower) = (pa - pb, pc - pb);
+    let cos = upper.normalize_or_zero().dot(lower.normalize_or_zero());
+    let angle = cos.clamp(-1.0, 1.0).acos().to_degrees();
+    (
+        angle,
+        upper.length() / lower.length().max(f32::MIN_POSITIVE),
+    )
+}
+
+/// How the limbs bend at the elbows and knees.
+///
+/// A forearm folded back up along a hanging upper arm, closer than 45°, would lie on
+/// it — the scan then shows one limb, not two — so such a rig has read the arm from
+/// the wrong end: a hand resting on a hip reached from the hand, the "hand" placed at
+/// the elbow (29–41° here; right rigs ≥ 62°, hands on the head included: their upper
+/// arms do not hang). A thigh is about as long as the shin (0.59–1.14 on right rigs);
+/// a knee placed halfway down the shin makes it 1.6.
+fn bend_checks(rig: &Rig) -> Vec<Check> {
+    let h = rig.height.max(f32::MIN_POSITIVE);
+    let mut fold = 180.0f32;
+    for arm in [
+        [Bone::LeftUpperArm, Bone::LeftLowerArm, Bone::LeftHand],
+        [Bone::RightUpperArm, Bone::RightLowerArm, Bone::RightHand],
+    ] {
+        let (angle, _) = limb_shape(rig, arm);
+        let (_, pos) = height_and_pos(rig);
+        let upper = pos(arm[1]) - pos(arm[0]);
+        // Hanging: the elbow below the shoulder by more than half the bone.
+        if upper.dot(rig.up) < -0.5 * upper.length() && upper.length() > 0.02 * h {
+            fold = fold.min(angle);
+        }
+    }
+    let thigh = [
+        [Bone::LeftUpperLeg, Bone::LeftLowerLeg, Bone::LeftFoot],
+        [Bone::RightUpperLeg, Bone::RightLowerLeg, Bone::RightFoot],
+    ]
+    .map(|leg| limb_shape(rig, leg).1)
+    .into_iter()
+    .fold(0.0f32, f32::max);
+    vec![
+        at_least(
+            "forearms_not_folded_on_hanging_arms",
+            fold,
+            45.0,
+            90.0,
+            format!("a hanging arm's elbow bent to {fold:.0}°"),
+        ),
+        at_most(
+            "thighs_as_long_as_shins",
+            thigh,
+            1.4,
+            1.1,
+            format!("a thigh {thigh:.2}× its shin"),
+        ),
+    ]
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -555,6 +635,65 @@ mod tests {
         let akimbo = arms_hang(&[v(0.0, 1.1, 0.0), v(0.2, 1.1, -0.02), v(0.32, 1.45, -0.1)]);
         assert!(!akimbo.passed, "{}", akimbo.detail);
         assert!(akimbo.detail.contains("above"), "{}", akimbo.detail);
+    }
+
+    #[test]
+    fn an_arm_that_stops_at_the_elbow_does_not_reach_the_hand() {
+        let v = Vec3::new;
+        let reach = |arm: &[Vec3]| {
+            let sk = crate::humanoid::tests::stick_skeleton(arm);
+            limb_checks(&sk)
+                .into_iter()
+                .find(|c| c.name == "arms_reach_the_hands")
+                .map(|c| (c.passed, c.value))
+        };
+        let whole = [
+            v(0.0, 1.5, 0.0),
+            v(0.18, 1.42, 0.0),
+            v(0.24, 1.12, 0.0),
+            v(0.27, 0.85, 0.02),
+        ];
+        let (ok, full) = reach(&whole).unwrap_or((false, 0.0));
+        assert!(ok, "{full}");
+        // The arm ends at the elbow: forearm and hand fused to the hip and cut away.
+        let (ok, short) = reach(&[whole[0], whole[1], v(0.22, 1.2, 0.0)]).unwrap_or((true, 1.0));
+        assert!(!ok && short < full, "{short}");
+    }
+
+    #[test]
+    fn a_forearm_folded_on_a_hanging_arm_and_a_knee_down_the_shin_fail() {
+        let (_, _, _, rig) = stick_body();
+        let bends = |r: &Rig| {
+            bend_checks(r)
+                .into_iter()
+                .filter(|c| !c.passed)
+                .map(|c| c.name)
+                .collect::<Vec<_>>()
+        };
+        assert!(bends(&rig).is_empty(), "{:?}", bends(&rig));
+        let at = |r: &Rig, b: Bone| r.index(b).unwrap_or(0);
+        // The "hand" back up beside the hanging upper arm, 20° from it.
+        let mut folded = rig.clone();
+        let (e, hd) = (at(&rig, Bone::LeftLowerArm), at(&rig, Bone::LeftHand));
+        let elbow = folded.joints[e].position;
+        folded.joints[hd].position = elbow + Vec3::new(0.0, 0.25, 0.08);
+        assert_eq!(bends(&folded), ["forearms_not_folded_on_hanging_arms"]);
+        // The same fold with the upper arm raised (a hand on the head) is a pose.
+        let s = at(&rig, Bone::LeftUpperArm);
+        let shoulder = folded.joints[s].position;
+        folded.joints[e].position = shoulder + Vec3::new(0.25, 0.15, 0.0);
+        folded.joints[hd].position = shoulder + Vec3::new(0.05, 0.25, 0.0);
+        assert!(bends(&folded).is_empty(), "{:?}", bends(&folded));
+        // A knee two thirds of the way down to the ankle.
+        let mut low_knee = rig.clone();
+        let (hip, k, f) = (
+            at(&rig, Bone::LeftUpperLeg),
+            at(&rig, Bone::LeftLowerLeg),
+            at(&rig, Bone::LeftFoot),
+        );
+        let (ph, pf) = (rig.joints[hip].position, rig.joints[f].position);
+        low_knee.joints[k].position = ph.lerp(pf, 0.7);
+        assert_eq!(bends(&low_knee), ["thighs_as_long_as_shins"]);
     }
 
     #[test]
