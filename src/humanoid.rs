@@ -514,7 +514,7 @@ pub fn build_rig(sk: &CurveSkeleton, up: Vec3, front: Vec3, height: f32) -> Rig 
             l.root += front * (c - l.root).dot(front) + back;
         }
     }
-    symmetric_hips(&mut lgl.root, &mut lgr.root, left_dir, h);
+    symmetric_hips(&mut lgl.root, &mut lgr.root, left_dir, neck, h);
 
     let hips = (lgl.root + lgr.root) * 0.5;
     // Spine and chest on the torso line between the hips and the neck.
@@ -599,14 +599,30 @@ pub fn build_rig(sk: &CurveSkeleton, up: Vec3, front: Vec3, height: f32) -> Rig 
 
 /// The hip joints lie on either side of the midline between them, at the half-width
 /// the thighs give within what pelvises measure (hip joints 0.09–0.14 of the height
-/// apart on every artist's skeleton here); each keeps its own height and depth. Thighs
-/// fused by a skirt or pressed together, or a raised knee whose axis runs across the
-/// pelvis, collapse or cross the width the thighs give; the bounds hold it.
-fn symmetric_hips(l: &mut Vec3, r: &mut Vec3, left: Vec3, h: f32) {
+/// apart on every artist's skeleton here), and level with each other across the
+/// pelvis — along the line from between them to the neck — within `HIP_TILT` of the
+/// height: the pelvis is one bone, and a raised knee or a leg bent up in a tree pose,
+/// whose thigh traced back from the knee lands high, must not tilt it (such thighs put
+/// the hip joints 5–15 % of the height apart in height; a walking pelvis drops some 5°,
+/// 1 % of the height across the hip joints, and the bound allows twice that). Each
+/// keeps its own depth. Thighs fused by a skirt or pressed
+/// together, or a raised knee whose axis runs across the pelvis, collapse or cross the
+/// width the thighs give; the bounds hold it.
+fn symmetric_hips(l: &mut Vec3, r: &mut Vec3, left: Vec3, neck: Vec3, h: f32) {
+    const HIP_TILT: f32 = 0.02;
     let mid = (*l + *r).dot(left) * 0.5;
     let half = (0.5 * (*l - *r).dot(left)).clamp(0.045 * h, 0.07 * h);
     *l += left * (mid + half - l.dot(left));
     *r += left * (mid - half - r.dot(left));
+    let to_neck = neck - (*l + *r) * 0.5;
+    let pelvis_up = (to_neck - left * to_neck.dot(left)).normalize_or_zero();
+    let (hl, hr) = (l.dot(pelvis_up), r.dot(pelvis_up));
+    let (level, apart) = (
+        (hl + hr) * 0.5,
+        (0.5 * (hl - hr)).clamp(-0.5 * HIP_TILT * h, 0.5 * HIP_TILT * h),
+    );
+    *l += pelvis_up * (level + apart - hl);
+    *r += pelvis_up * (level - apart - hr);
 }
 
 /// Elbows and knees outside the body (an IK fallback bent the wrong way or too far, a
@@ -708,6 +724,31 @@ fn closest_on(pl: &Polyline, q: Vec3) -> Option<Vec3> {
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
+
+    #[test]
+    fn a_raised_thigh_does_not_tilt_the_pelvis() {
+        let (h, neck) = (1.7, Vec3::new(0.0, 1.45, 0.02));
+        // The raised leg's thigh, traced back from its knee, lands 9 cm high.
+        let (mut l, mut r) = (Vec3::new(0.09, 1.0, 0.02), Vec3::new(-0.09, 0.91, 0.02));
+        symmetric_hips(&mut l, &mut r, Vec3::X, neck, h);
+        assert!((l.y - r.y).abs() <= 0.02 * h + 1e-3, "{l} {r}");
+        assert!(((l.y + r.y) * 0.5 - 0.955).abs() < 1e-5, "{l} {r}");
+        assert!(
+            (l.x - 0.09).abs() < 1e-5 && (r.x + 0.09).abs() < 1e-5,
+            "{l} {r}"
+        );
+        assert!(
+            (l.z - 0.02).abs() < 1e-3 && (r.z - 0.02).abs() < 1e-3,
+            "depths: {l} {r}"
+        );
+        // A mild tilt (a walking pelvis) is kept as it is.
+        let (mut l, mut r) = (Vec3::new(0.09, 0.96, 0.0), Vec3::new(-0.09, 0.95, 0.0));
+        symmetric_hips(&mut l, &mut r, Vec3::X, neck, h);
+        assert!(
+            (l.y - 0.96).abs() < 1e-5 && (r.y - 0.95).abs() < 1e-5,
+            "{l} {r}"
+        );
+    }
 
     #[test]
     fn hierarchy_is_rooted_at_the_hips_and_parents_come_first() {
