@@ -491,12 +491,13 @@ fn limb_shape(rig: &Rig, [a, b, c]: [Bone; 3]) -> (f32, f32) {
 
 /// How the limbs bend at the elbows and knees.
 ///
-/// A forearm folded back up along a hanging upper arm, closer than 45°, would lie on
-/// it — the scan then shows one limb, not two — so such a rig has read the arm from
-/// the wrong end: a hand resting on a hip reached from the hand, the "hand" placed at
-/// the elbow (29–41° here; right rigs ≥ 62°, hands on the head included: their upper
-/// arms do not hang). A thigh is about as long as the shin (0.59–1.14 on right rigs);
-/// a knee placed halfway down the shin makes it 1.6.
+/// A hanging upper arm whose forearm folds back up, closer than 60° to it, is what a
+/// hand resting on a hip looks like when the slices reach the arm from the hand: the
+/// "hand" placed at the elbow (29–59° on such rigs here). Right rigs measure 89° or
+/// more on every set here, hands on the head included (their upper arms do not
+/// hang); a person holding a phone to the ear would be refused with this check's
+/// name. A thigh is about as long as the shin (0.73–1.29 on right rigs); a knee placed
+/// down the shin makes it 1.45–2.1.
 fn bend_checks(rig: &Rig) -> Vec<Check> {
     let h = rig.height.max(f32::MIN_POSITIVE);
     let mut fold = 180.0f32;
@@ -523,7 +524,7 @@ fn bend_checks(rig: &Rig) -> Vec<Check> {
         at_least(
             "forearms_not_folded_on_hanging_arms",
             fold,
-            45.0,
+            60.0,
             90.0,
             format!("a hanging arm's elbow bent to {fold:.0}°"),
         ),

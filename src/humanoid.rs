@@ -473,10 +473,15 @@ pub fn build_rig(sk: &CurveSkeleton, up: Vec3, front: Vec3, height: f32) -> Rig 
         } else {
             mid + axis * upper * h
         };
+        let end = if corner {
+            on_lower_axis(&pl, s_end, h)
+        } else {
+            pl.at(s_end)
+        };
         Limb {
             root,
             mid,
-            end: pl.at(s_end),
+            end,
             tip: pl.at(0.0),
             mid_conf: conf,
         }
@@ -547,11 +552,17 @@ pub fn build_rig(sk: &CurveSkeleton, up: Vec3, front: Vec3, height: f32) -> Rig 
         let by_torso = neck + left_dir * sign * p::SHOULDER_OUT * h - up * p::SHOULDER_DOWN * h;
         // An arm held against the torso has no upper arm in its chain (the branch
         // begins at the elbow, where it leaves the torso): its axis points anywhere.
-        let shoulder = if (l.root - by_torso).length() > 0.5 * p::UPPER_ARM * h {
+        let mut shoulder = if (l.root - by_torso).length() > 0.5 * p::UPPER_ARM * h {
             by_torso
         } else {
             l.root.lerp(by_torso, 0.7)
         };
+        // Front to back, the shoulder joints lie at the torso's mid-depth beside them,
+        // in front of the cervical spine the neck line follows: the torso's centre line
+        // nearest the shoulder gives the depth.
+        if let Some(c) = closest_on(&torso, shoulder) {
+            shoulder += front * (c - shoulder).dot(front);
+        }
         // An elbow too far from where the upper arm and the forearm can reach came
         // from a chain that wanders (an arm fused with the torso): it is placed by the
         // two bones' lengths instead, bent back (elbows point behind the body) and a
@@ -597,6 +608,29 @@ pub fn build_rig(sk: &CurveSkeleton, up: Vec3, front: Vec3, height: f32) -> Rig 
     }
 }
 
+/// The ankle on the shin's axis: the skeleton turns the corner into the foot through
+/// the foot's middle, in front of and below the joint, while the ankle (between the
+/// malleoli) lies on the line of the lower shin. The point at arc `s_end` (from the toe
+/// tip) projected onto the straight line fitted to the shin between 4 and 14 % of the
+/// height above it. Measured on the dev meshes and five artists' characters: 1.07 and
+/// 0.95 % of the height from the truth before, 0.91 and 0.64 after (the front-to-back
+/// offset gone, +0.6 to −0.1 %).
+fn on_lower_axis(pl: &Polyline, s_end: f32, h: f32) -> Vec3 {
+    let at = pl.at(s_end);
+    let shin: Vec<Vec3> = (0..=8)
+        .map(|k| pl.at(s_end + (0.04 + 0.0125 * k as f32) * h))
+        .collect();
+    if s_end + 0.14 * h > pl.length() {
+        return at;
+    }
+    let axis = crate::normalize::pca(&shin);
+    let (c, u) = (axis.mean, axis.axes[0]);
+    if !u.is_finite() || axis.eigenvalues[0] <= 0.0 {
+        return at;
+    }
+    c + u * (at - c).dot(u)
+}
+
 /// The hip joints lie on either side of the midline between them, at the half-width
 /// the thighs give within what pelvises measure (hip joints 0.09–0.14 of the height
 /// apart on every artist's skeleton here), and level with each other across the
@@ -623,6 +657,59 @@ fn symmetric_hips(l: &mut Vec3, r: &mut Vec3, left: Vec3, neck: Vec3, h: f32) {
     );
     *l += pelvis_up * (level + apart - hl);
     *r += pelvis_up * (level - apart - hr);
+}
+
+/// The ankle above the heel: between the malleoli, 4.2 % of the height above where the
+/// shin's line leaves the heel (anthropometric tables give 3.9 % above the floor; the
+/// dev bodies and four of five artists' characters 4.0–4.4 %, a mannequin 6.4 %). The
+/// skeleton's corner into the foot sits lower, where the foot's core turns forward.
+/// The heel is the surface point (of `points`, the scan's own) farthest down the
+/// shin's line within 2 % of the height of it and 12 % below the ankle; with fewer than
+/// three such points, or a heel that would move the ankle more than 2 % of the height,
+/// the ankle is left where it is. A knee placed by the shin's length
+/// from the ankle (no bend to go by, confidence 0.5) moves with it.
+pub fn ankles_above_the_heels(rig: &mut Rig, points: &[Vec3]) {
+    const ABOVE_HEEL: f32 = 0.042;
+    let h = rig.height.max(f32::MIN_POSITIVE);
+    for [knee, foot] in [
+        [Bone::LeftLowerLeg, Bone::LeftFoot],
+        [Bone::RightLowerLeg, Bone::RightFoot],
+    ] {
+        let (Some(ik), Some(ia)) = (rig.index(knee), rig.index(foot)) else {
+            continue;
+        };
+        let a = rig.joints[ia].position;
+        let dir = (a - rig.joints[ik].position).normalize_or_zero();
+        if dir == Vec3::ZERO {
+            continue;
+        }
+        let (reach, r2) = (0.12 * h, (0.02 * h) * (0.02 * h));
+        let (mut heel, mut n) = (f32::NEG_INFINITY, 0usize);
+        for p in points {
+            let d = *p - a;
+            let t = d.dot(dir);
+            if t > 0.0 && t < reach && (d - dir * t).length_squared() < r2 {
+                heel = heel.max(t);
+                n += 1;
+            }
+        }
+        // A shift of more than 2 % of the height is another part in the way (a raised
+        // foot pressed against the other knee), not this heel.
+        let along = heel - ABOVE_HEEL * h;
+        if n < 3 || along.abs() > 0.02 * h {
+            continue;
+        }
+        let shift = dir * along;
+        let moved = a + shift;
+        rig.joints[ia].position = moved;
+        rig.joints[ik].tail = moved;
+        if rig.joints[ik].confidence <= 0.5 {
+            rig.joints[ik].position += shift;
+            if let Some(p) = rig.joints[ik].parent {
+                rig.joints[p].tail += shift;
+            }
+        }
+    }
 }
 
 /// Elbows and knees outside the body (an IK fallback bent the wrong way or too far, a
@@ -724,6 +811,63 @@ fn closest_on(pl: &Polyline, q: Vec3) -> Option<Vec3> {
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
+
+    #[test]
+    fn the_corner_into_the_foot_moves_onto_the_shin_line() {
+        let v = Vec3::new;
+        // From the toe tip inwards: the foot forward along z, the corner cut through the
+        // foot's middle (2 cm in front of the shin's line), the shin straight up x = z = 0.
+        let pl = Polyline::new(vec![
+            v(0.0, 0.03, 0.2),
+            v(0.0, 0.06, 0.02),
+            v(0.0, 0.12, 0.0),
+            v(0.0, 0.6, 0.0),
+        ]);
+        let s = pl.arc_at_nearest_vertex(v(0.0, 0.06, 0.02)).unwrap_or(0.0);
+        let ankle = on_lower_axis(&pl, s, 1.8);
+        assert!(ankle.z.abs() < 1e-3 && ankle.x.abs() < 1e-3, "{ankle}");
+        assert!((ankle.y - 0.06).abs() < 1e-3, "{ankle}");
+    }
+
+    #[test]
+    fn the_ankle_sits_above_the_heel_on_the_shin_line() {
+        let sk = stick_skeleton(&[
+            Vec3::new(0.0, 1.5, 0.0),
+            Vec3::new(0.18, 1.42, 0.0),
+            Vec3::new(0.24, 1.12, 0.0),
+            Vec3::new(0.27, 0.85, 0.02),
+        ]);
+        let mut rig = build_rig(&sk, Vec3::Y, Vec3::Z, 1.8);
+        let at = |r: &Rig, b: Bone| r.get(b).map_or(Vec3::NAN, |j| j.position);
+        let before = at(&rig, Bone::LeftFoot);
+        // A heel: surface points on a disc at the floor, y = 0, around the shin's line.
+        let knee0 = at(&rig, Bone::LeftLowerLeg);
+        let dir = (before - knee0).normalize();
+        let on_floor = knee0 + dir * (knee0.y / -dir.y);
+        let heel: Vec<Vec3> = (0..12)
+            .map(|k| {
+                let t = k as f32 * 0.5;
+                on_floor + Vec3::new(0.01 * t.cos(), 0.0, 0.01 * t.sin())
+            })
+            .collect();
+        ankles_above_the_heels(&mut rig, &heel);
+        let (knee, ankle) = (at(&rig, Bone::LeftLowerLeg), at(&rig, Bone::LeftFoot));
+        // 4.2 % of 1.8 m above where the shin's line meets the floor, on that line.
+        assert!(
+            (ankle - (on_floor - dir * 0.042 * 1.8)).length() < 5e-3,
+            "{ankle}"
+        );
+        let i = rig.index(Bone::LeftLowerLeg).unwrap_or(0);
+        assert_eq!(rig.joints[i].tail, ankle);
+        // A knee placed by proportion keeps the shin's length.
+        if rig.joints[i].confidence <= 0.5 {
+            assert!(((knee - ankle).length() - (knee0 - before).length()).abs() < 1e-4);
+        }
+        // Without heel points the ankle is left where it is.
+        let mut rig2 = build_rig(&sk, Vec3::Y, Vec3::Z, 1.8);
+        ankles_above_the_heels(&mut rig2, &heel[..2]);
+        assert_eq!(at(&rig2, Bone::LeftFoot), before);
+    }
 
     #[test]
     fn a_raised_thigh_does_not_tilt_the_pelvis() {

@@ -226,6 +226,7 @@ fn assemble(
         |p| body.outside_distance(p, 0.2 * stature),
         0.01 * stature,
     );
+    humanoid::ankles_above_the_heels(&mut rig, pts);
     let evidence = check::Evidence {
         skeleton: &sk.skeleton,
         body,
