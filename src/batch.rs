@@ -337,10 +337,13 @@ pub fn rig_one(input: &Path, output: &Path, opts: &BatchOptions) -> Record {
     rec
 }
 
-/// The debug pictures of one rig (the stages, then the rig).
+/// The debug pictures of one rig (the stages, the rig, the limbs' radius profiles).
 pub fn write_debug(dir: &Path, out: &pipeline::RigOutput, opts: &RigOptions) -> Result<()> {
     crate::debug::write_skeleton_stages(dir, &out.slicing_points, &out.skeleton)
         .and_then(|_| crate::debug::write_rig(dir, &out.slicing_points, &out.rig, &opts.naming))
+        .and_then(|_| {
+            crate::debug::write_profiles(dir, &out.skeleton.skeleton, &out.rig, &opts.naming)
+        })
         .map_err(|e| Error::output(dir, e.to_string()))
 }
 

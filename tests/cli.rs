@@ -474,3 +474,37 @@ fn a_sparse_cloud_is_told_its_point_count() {
     assert_eq!(code, 2, "{err}");
     assert!(err.contains(&format!("only {} points", few.len())), "{err}");
 }
+
+/// `rig --debug-dir` draws the rig and, per limb, the radius along its chain with the
+/// rig's joints marked (06_profiles: four panels, the arms' green and the legs' orange).
+#[test]
+fn rig_debug_dir_draws_the_rig_and_the_limb_profiles() {
+    let d = tmpdir("rigdbg");
+    let dbg = d.join("debug");
+    let o = Command::new(bin())
+        .args(["rig", "-q"])
+        .arg(samples().join("scan.ply"))
+        .arg("-o")
+        .arg(d.join("out.glb"))
+        .arg("--debug-dir")
+        .arg(&dbg)
+        .output()
+        .expect("run");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for png in ["05_rig.png", "06_profiles.png"] {
+        let file = std::fs::File::open(dbg.join(png)).expect(png);
+        let mut reader = png::Decoder::new(std::io::BufReader::new(file))
+            .read_info()
+            .expect("a png");
+        let mut buf = vec![0; reader.output_buffer_size()];
+        let info = reader.next_frame(&mut buf).expect("a frame");
+        let px = &buf[..info.buffer_size()];
+        let coloured = |rgb: [u8; 3]| px.chunks(3).filter(|c| *c == rgb).count();
+        assert!(info.width >= 500 && info.height >= 300, "{png}");
+        if png == "06_profiles.png" {
+            // The arms' and the legs' curves are drawn.
+            assert!(coloured([20, 150, 40]) > 200, "arm curve");
+            assert!(coloured([200, 120, 0]) > 200, "leg curve");
+        }
+    }
+}
