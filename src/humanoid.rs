@@ -612,17 +612,17 @@ pub fn build_rig(sk: &CurveSkeleton, up: Vec3, front: Vec3, height: f32) -> Rig 
 /// the foot's middle, in front of and below the joint, while the ankle (between the
 /// malleoli) lies on the line of the lower shin. The point at arc `s_end` (from the toe
 /// tip) projected onto the straight line fitted to the shin between 4 and 14 % of the
-/// height above it. Measured on the dev meshes and five artists' characters: 1.07 and
-/// 0.95 % of the height from the truth before, 0.91 and 0.64 after (the front-to-back
-/// offset gone, +0.6 to −0.1 %).
+/// height above it. Alone (before [`ankles_above_the_heels`]) it took the ankles of the
+/// dev meshes and the five artists' characters from 1.07 and 0.95 % of the height off
+/// to 0.91 and 0.64 %, the front-to-back offset from +0.6 % to about 0.
 fn on_lower_axis(pl: &Polyline, s_end: f32, h: f32) -> Vec3 {
     let at = pl.at(s_end);
-    let shin: Vec<Vec3> = (0..=8)
-        .map(|k| pl.at(s_end + (0.04 + 0.0125 * k as f32) * h))
-        .collect();
     if s_end + 0.14 * h > pl.length() {
         return at;
     }
+    let shin: Vec<Vec3> = (0..=8)
+        .map(|k| pl.at(s_end + (0.04 + 0.0125 * k as f32) * h))
+        .collect();
     let axis = crate::normalize::pca(&shin);
     let (c, u) = (axis.mean, axis.axes[0]);
     if !u.is_finite() || axis.eigenvalues[0] <= 0.0 {
@@ -639,9 +639,9 @@ fn on_lower_axis(pl: &Polyline, s_end: f32, h: f32) -> Vec3 {
 /// whose thigh traced back from the knee lands high, must not tilt it (such thighs put
 /// the hip joints 5–15 % of the height apart in height; a walking pelvis drops some 5°,
 /// 1 % of the height across the hip joints, and the bound allows twice that). Each
-/// keeps its own depth. Thighs fused by a skirt or pressed
-/// together, or a raised knee whose axis runs across the pelvis, collapse or cross the
-/// width the thighs give; the bounds hold it.
+/// keeps its own depth. Thighs fused by a skirt or pressed together, or a raised knee
+/// whose axis runs across the pelvis, collapse or cross the width the thighs give; the
+/// bounds hold it.
 fn symmetric_hips(l: &mut Vec3, r: &mut Vec3, left: Vec3, neck: Vec3, h: f32) {
     const HIP_TILT: f32 = 0.02;
     let mid = (*l + *r).dot(left) * 0.5;
@@ -666,8 +666,8 @@ fn symmetric_hips(l: &mut Vec3, r: &mut Vec3, left: Vec3, neck: Vec3, h: f32) {
 /// The heel is the surface point (of `points`, the scan's own) farthest down the
 /// shin's line within 2 % of the height of it and 12 % below the ankle; with fewer than
 /// three such points, or a heel that would move the ankle more than 2 % of the height,
-/// the ankle is left where it is. A knee placed by the shin's length
-/// from the ankle (no bend to go by, confidence 0.5) moves with it.
+/// the ankle is left where it is. A knee placed by the shin's length from the ankle (no
+/// bend to go by, confidence 0.5) moves with it.
 pub fn ankles_above_the_heels(rig: &mut Rig, points: &[Vec3]) {
     const ABOVE_HEEL: f32 = 0.042;
     let h = rig.height.max(f32::MIN_POSITIVE);
