@@ -361,9 +361,10 @@ fn limb_checks(sk: &CurveSkeleton) -> Vec<Check> {
                 100.0 * arms_to_legs
             ),
         ),
-        // An arm runs from the torso to the fingertips: 0.57–1.07 of the longer leg on
-        // every right rig here; a chain that stops at the elbow or the wrist (its hand
-        // fused to a hip or a thigh and cut away) measures 0.31–0.48.
+        // An arm runs from the torso to the fingertips: 0.515–1.07 of the longer leg
+        // on the right rigs here (one 5,000-point scan's 0.45 is refused); a chain that
+        // stops at the elbow or the wrist (its hand fused to a hip or a thigh and cut
+        // away) measures 0.25–0.49.
         at_least(
             "arms_reach_the_hands",
             shorter_arm,
