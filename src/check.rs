@@ -476,12 +476,10 @@ fn arms_hang_check(sk: &CurveSkeleton, rig: &Rig) -> Check {
     )
 }
 
-/// The interior angle at a limb's middle joint (degrees) and its upper bone's length
-/// over its lower bone's.
-fn limb_shape(rig: &Rig, [a, b, c]: [Bone; 3]) -> (f32, f32) {
-    let (_, pos) = height_and_pos(rig);
-    let (pa, pb, pc) = (pos(a), pos(b), pos(c));
-    let (upper, lower) = (pa - pb, pc - pb);
+/// The interior angle (degrees) at a limb's middle joint `b` between `a` and `c`, and
+/// its upper bone's length over its lower bone's.
+fn limb_shape(a: Vec3, b: Vec3, c: Vec3) -> (f32, f32) {
+    let (upper, lower) = (a - b, c - b);
     let cos = upper.normalize_or_zero().dot(lower.normalize_or_zero());
     let angle = cos.clamp(-1.0, 1.0).acos().to_degrees();
     (
@@ -500,25 +498,24 @@ fn limb_shape(rig: &Rig, [a, b, c]: [Bone; 3]) -> (f32, f32) {
 /// name. A thigh is about as long as the shin (0.73–1.29 on right rigs); a knee placed
 /// down the shin makes it 1.45–2.1.
 fn bend_checks(rig: &Rig) -> Vec<Check> {
-    let h = rig.height.max(f32::MIN_POSITIVE);
+    let (h, pos) = height_and_pos(rig);
+    let shape = |[a, b, c]: [Bone; 3]| limb_shape(pos(a), pos(b), pos(c));
     let mut fold = 180.0f32;
     for arm in [
         [Bone::LeftUpperArm, Bone::LeftLowerArm, Bone::LeftHand],
         [Bone::RightUpperArm, Bone::RightLowerArm, Bone::RightHand],
     ] {
-        let (angle, _) = limb_shape(rig, arm);
-        let (_, pos) = height_and_pos(rig);
         let upper = pos(arm[1]) - pos(arm[0]);
         // Hanging: the elbow below the shoulder by more than half the bone.
         if upper.dot(rig.up) < -0.5 * upper.length() && upper.length() > 0.02 * h {
-            fold = fold.min(angle);
+            fold = fold.min(shape(arm).0);
         }
     }
     let thigh = [
         [Bone::LeftUpperLeg, Bone::LeftLowerLeg, Bone::LeftFoot],
         [Bone::RightUpperLeg, Bone::RightLowerLeg, Bone::RightFoot],
     ]
-    .map(|leg| limb_shape(rig, leg).1)
+    .map(|leg| shape(leg).1)
     .into_iter()
     .fold(0.0f32, f32::max);
     vec![

@@ -237,24 +237,11 @@ pub fn write_profiles(
             24.0 + (k / 2) as f32 * ph as f32,
         );
         let end = rig.get(bones[2]).map_or(Vec3::NAN, |j| j.position);
-        // The chain whose surface tip lies nearest the limb's end joint.
-        let (chains, tips) = if *is_arm {
-            (&sk.arms, [sk.tips[1], sk.tips[2]])
-        } else {
-            (&sk.legs, [sk.tips[3], sk.tips[4]])
-        };
-        let i = usize::from((tips[1] - end).length() < (tips[0] - end).length());
-        let pts = sk.chain_points(&chains[i]);
-        let radii: Vec<f32> = chains[i]
-            .nodes
-            .iter()
-            .map(|&n| sk.nodes[n].radius)
-            .collect();
-        let mut arc = vec![0.0f32];
-        for w in pts.windows(2) {
-            arc.push(arc.last().copied().unwrap_or(0.0) + (w[1] - w[0]).length());
-        }
-        let len = arc.last().copied().unwrap_or(0.0).max(1e-6);
+        let chain = sk.limb_ending_nearest(*is_arm, end);
+        let radii: Vec<f32> = chain.nodes.iter().map(|&n| sk.nodes[n].radius).collect();
+        let line = crate::humanoid::Polyline::new(sk.chain_points(chain));
+        let arc = line.arcs();
+        let len = line.length().max(1e-6);
         // The scale leaves out the junction with the torso (its radius is the torso's).
         let rmax = 1.2
             * arc
@@ -301,15 +288,11 @@ pub fn write_profiles(
         }
         for (j, &bone) in bones.iter().enumerate() {
             let Some(joint) = rig.get(bone) else { continue };
-            // Where along the chain the joint lies: its nearest chain point.
-            let Some(n) = (0..pts.len()).min_by(|&a, &b| {
-                (pts[a] - joint.position)
-                    .length()
-                    .total_cmp(&(pts[b] - joint.position).length())
-            }) else {
+            // Where along the chain the joint lies: at its nearest chain point.
+            let Some(s) = line.arc_at_nearest_vertex(joint.position) else {
                 continue;
             };
-            let (x, _) = px(arc[n], 0.0);
+            let (x, _) = px(s, 0.0);
             let mark = palette(j * 3 + k);
             c.line(x, top, x, top + hgt, mark, 1.0);
             c.text(

@@ -469,6 +469,16 @@ impl CurveSkeleton {
     pub fn arm_lengths(&self) -> [f32; 2] {
         [0, 1].map(|i| self.chain_length(&self.arms[i], self.tips[1 + i]))
     }
+    /// The arm (`arm`) or leg chain whose surface tip lies nearest `p` (the first on a
+    /// tie): the limb a hand or foot joint belongs to.
+    pub fn limb_ending_nearest(&self, arm: bool, p: Vec3) -> &Chain {
+        let (chains, tips) = if arm {
+            (&self.arms, [self.tips[1], self.tips[2]])
+        } else {
+            (&self.legs, [self.tips[3], self.tips[4]])
+        };
+        &chains[usize::from((tips[1] - p).length() < (tips[0] - p).length())]
+    }
     /// Where the skull's node lies in the head chain: the straight head line is
     /// `head.nodes[..=k]`.
     pub fn skull_in_head(&self) -> Option<usize> {

@@ -247,6 +247,10 @@ impl Polyline {
     pub(crate) fn length(&self) -> f32 {
         *self.cum.last().unwrap_or(&0.0)
     }
+    /// The arc length at each vertex, from 0 at the first.
+    pub(crate) fn arcs(&self) -> &[f32] {
+        &self.cum
+    }
     /// The arc length at the vertex nearest `p` (none for an empty polyline).
     pub(crate) fn arc_at_nearest_vertex(&self, p: Vec3) -> Option<f32> {
         self.pts
@@ -764,17 +768,8 @@ pub fn settle_middle_joints(
         };
         if best.is_none() {
             // The limb's chain: the arm or leg whose far end lies nearest the end joint.
-            let limbs: [(&Chain, Vec3); 2] = if matches!(mid, LeftLowerArm | RightLowerArm) {
-                [(&sk.arms[0], sk.tips[1]), (&sk.arms[1], sk.tips[2])]
-            } else {
-                [(&sk.legs[0], sk.tips[3]), (&sk.legs[1], sk.tips[4])]
-            };
-            if let Some((c, _)) = limbs
-                .iter()
-                .min_by(|x, y| (x.1 - e).length().total_cmp(&(y.1 - e).length()))
-            {
-                best = nearest_inside(&mut sk.chain_points(c).into_iter());
-            }
+            let c = sk.limb_ending_nearest(matches!(mid, LeftLowerArm | RightLowerArm), e);
+            best = nearest_inside(&mut sk.chain_points(c).into_iter());
         }
         if let Some(p) = best {
             rig.joints[im].position = p;
