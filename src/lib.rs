@@ -9,7 +9,6 @@
 
 pub mod batch;
 pub mod bvh;
-pub mod check;
 pub mod contact;
 pub mod debug;
 pub mod draw;
@@ -17,15 +16,19 @@ pub mod error;
 pub mod export;
 pub mod geometry;
 pub mod graph;
-pub mod humanoid;
 pub mod io;
 pub mod normalize;
 pub mod pipeline;
 pub mod readings;
 pub mod refine;
 pub mod regions;
+pub mod rig;
 pub mod seams;
 pub mod skeleton;
 pub mod skin;
 pub mod slice;
 pub mod voxel;
+
+// Old paths kept until the other stages move into their folders (issue #13).
+pub use rig as humanoid;
+pub use rig::check;

@@ -7,8 +7,8 @@
 //! solid comes from the points, the chain lengths and radii from the skeleton, so a
 //! joint placed by proportion on the wrong limb still fails.
 
+use super::{Bone, Polyline, Rig};
 use crate::graph::{Chain, CurveSkeleton};
-use crate::humanoid::{Bone, Polyline, Rig};
 use crate::normalize::BodyFrame;
 use crate::voxel::Grid;
 use glam::{IVec3, Vec3};
@@ -564,7 +564,7 @@ mod tests {
             v(0.24, 1.12, 0.0),
             v(0.27, 0.85, 0.02),
         ];
-        let mut sk = crate::humanoid::tests::stick_skeleton(&free);
+        let mut sk = crate::rig::stick::stick_skeleton(&free);
         // Thighs thicker than arms, as on a person.
         for n in &mut sk.nodes {
             if n.part == crate::graph::Part::Leg {
@@ -590,7 +590,7 @@ mod tests {
                 }
             })
             .collect();
-        let rig = crate::humanoid::build_rig(&sk, Vec3::Y, Vec3::Z, 1.8);
+        let rig = crate::rig::build_rig(&sk, Vec3::Y, Vec3::Z, 1.8);
         (sk, grid, depth, rig)
     }
 
@@ -622,8 +622,8 @@ mod tests {
     fn an_arm_leaving_the_waist_must_hang_down_from_it() {
         let v = Vec3::new;
         let arms_hang = |arm: &[Vec3]| {
-            let sk = crate::humanoid::tests::stick_skeleton(arm);
-            let rig = crate::humanoid::build_rig(&sk, Vec3::Y, Vec3::Z, 1.8);
+            let sk = crate::rig::stick::stick_skeleton(arm);
+            let rig = crate::rig::build_rig(&sk, Vec3::Y, Vec3::Z, 1.8);
             arms_hang_check(&sk, &rig)
         };
         // An arm against the side: its chain leaves the torso low and runs down.
@@ -640,7 +640,7 @@ mod tests {
     fn an_arm_that_stops_at_the_elbow_does_not_reach_the_hand() {
         let v = Vec3::new;
         let reach = |arm: &[Vec3]| {
-            let sk = crate::humanoid::tests::stick_skeleton(arm);
+            let sk = crate::rig::stick::stick_skeleton(arm);
             limb_checks(&sk)
                 .into_iter()
                 .find(|c| c.name == "arms_reach_the_hands")
@@ -738,12 +738,7 @@ mod tests {
             grid: &grid,
             depth: &depth,
         };
-        crate::humanoid::settle_middle_joints(
-            &mut bent,
-            &sk,
-            |p| body.outside_distance(p, 0.4),
-            0.02,
-        );
+        crate::rig::settle_middle_joints(&mut bent, &sk, |p| body.outside_distance(p, 0.4), 0.02);
         let c = run(&sk, &grid, &depth, &bent, None);
         assert!(c.passed(), "{}", c.reason());
         let moved = bent.joints[e].position;

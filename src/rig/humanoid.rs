@@ -1,0 +1,519 @@
+//! The humanoid rig: named joints at anatomical places on the curve skeleton, a
+//! hierarchy rooted at the hips, the person's left told from their right.
+//!
+//! Joints sit on the skeleton's chains. Where a limb bends, the elbow or knee is at
+//! the bend; where it is straight, at the place that human proportions give (joint
+//! distances as fractions of standing height, measured along the limb from its
+//! extremity, so they hold in any pose).
+
+use super::joints::{link_parents, Bone, Joint, Rig};
+use super::polyline::{chain_polyline, closest_on, Polyline};
+use crate::graph::{Chain, CurveSkeleton};
+use glam::Vec3;
+
+/// Proportions of an adult body as fractions of standing height, measured from the
+/// surface tips (head top, fingertips, toe tips): medians over the dev bodies (four
+/// MakeHuman shapes), in line with anthropometric tables. The elbow and knee move to
+/// the limb's bend where it has one, the ankle to the shin–foot corner.
+mod proportion {
+    /// Head top to skull base (the head joint).
+    pub const HEAD: f32 = 0.092;
+    /// Head top to the base of the neck.
+    pub const NECK: f32 = 0.154;
+    /// Fingertip to wrist.
+    pub const HAND: f32 = 0.111;
+    /// Wrist to elbow, elbow to shoulder.
+    pub const FOREARM: f32 = 0.143;
+    pub const UPPER_ARM: f32 = 0.145;
+    /// Toe tip to ankle.
+    pub const FOOT: f32 = 0.115;
+    /// Ankle to knee, knee to hip.
+    pub const SHIN: f32 = 0.244;
+    pub const THIGH: f32 = 0.246;
+    /// How far the spine (and the hip joints, neck and skull base on it) lies behind
+    /// the torso's geometric centre line.
+    pub const SPINE_BACK: f32 = 0.011;
+    /// The shoulder joint beside and below the base of the neck.
+    pub const SHOULDER_OUT: f32 = 0.102;
+    pub const SHOULDER_DOWN: f32 = 0.056;
+}
+
+/// Leg chain length (pelvis junction to toe tip, along the skeleton) over standing
+/// height, and head + torso + leg chain length over standing height: both hold in any
+/// pose, unlike the extent along up (a crouch is shorter, a raised arm taller).
+const LEG_CHAIN: f32 = 0.645;
+const BODY_CHAIN: f32 = 1.14;
+
+/// Standing height from three estimates, robust to pose: the top of the head over the
+/// floor (`head_top_height`, exact when standing), and the leg and body chain lengths
+/// by proportion. The median of the three.
+pub fn stature(sk: &CurveSkeleton, head_top_height: f32) -> f32 {
+    let len = |c: &Chain| chain_polyline(sk, c).length();
+    let leg = 0.5 * (len(&sk.legs[0]) + len(&sk.legs[1]));
+    let body = len(&sk.head) + len(&sk.torso) + leg;
+    let mut e = [head_top_height, leg / LEG_CHAIN, body / BODY_CHAIN];
+    e.sort_by(f32::total_cmp);
+    e[1]
+}
+
+/// The body's up from a rig: from the ankles to the base of the neck, which stays
+/// vertical in standing, walking and crouching poses alike.
+pub fn rig_up(rig: &Rig) -> Option<Vec3> {
+    let p = |b: Bone| rig.get(b).map(|j| j.position);
+    let ankles = (p(Bone::LeftFoot)? + p(Bone::RightFoot)?) * 0.5;
+    (p(Bone::Neck)? - ankles).try_normalize()
+}
+
+/// The body's frame for placing joints: unit up and front, the person's left, and the
+/// standing height `h` (all in the skeleton's frame).
+#[derive(Clone, Copy)]
+struct Frame {
+    up: Vec3,
+    front: Vec3,
+    left: Vec3,
+    h: f32,
+}
+
+/// The proportions a limb is read with, from its tip inwards: the end segment (hand,
+/// foot), the lower and upper segment, and whether the end joint is the corner where
+/// the shin turns into the foot.
+struct LimbSpec {
+    tip_len: f32,
+    lower: f32,
+    upper: f32,
+    corner: bool,
+}
+
+const ARM: LimbSpec = LimbSpec {
+    tip_len: proportion::HAND,
+    lower: proportion::FOREARM,
+    upper: proportion::UPPER_ARM,
+    corner: false,
+};
+const LEG: LimbSpec = LimbSpec {
+    tip_len: proportion::FOOT,
+    lower: proportion::SHIN,
+    upper: proportion::THIGH,
+    corner: true,
+};
+
+/// One limb's joints as read from its chain: root (shoulder, hip), middle (elbow,
+/// knee) with its confidence, end (wrist, ankle) and the surface tip.
+struct Limb {
+    root: Vec3,
+    mid: Vec3,
+    end: Vec3,
+    tip: Vec3,
+    mid_conf: f32,
+}
+
+/// Builds the rig from a curve skeleton. `up` and `front` are unit vectors in the
+/// skeleton's frame; `height` the standing height (see [`stature`]).
+pub fn build_rig(sk: &CurveSkeleton, up: Vec3, front: Vec3, height: f32) -> Rig {
+    use proportion as p;
+    let f = Frame {
+        up,
+        front,
+        left: up.cross(front).normalize_or(Vec3::X),
+        h: height,
+    };
+    let torso = chain_polyline(sk, &sk.torso);
+    let ([la, ra], [ll, rl]) = left_and_right(sk, &torso, f.left);
+    let head_down = head_line(sk);
+    let head_top = head_down.at(0.0);
+    // By straight distance from the top, not arc length: the line through the neck
+    // wiggles where the shoulders join.
+    let head = head_down.at_distance_from_start(p::HEAD * f.h);
+    let neck = head_down.at_distance_from_start(p::NECK * f.h);
+
+    let arm = |i: usize| read_limb(&from_tip(sk, &sk.arms[i], sk.tips[1 + i]), &ARM, f.h);
+    let leg = |i: usize| read_limb(&from_tip(sk, &sk.legs[i], sk.tips[3 + i]), &LEG, f.h);
+    let (al, ar, mut lgl, mut lgr) = (arm(la), arm(ra), leg(ll), leg(rl));
+    // The spine runs behind the torso's centre line, and the hip joints with it: the
+    // centre line moved back by SPINE_BACK of the height. The neck and the skull base
+    // are not moved: the skeleton's neck line already runs at the cervical spine
+    // (`refine::settle_neck`).
+    let back = -f.front * p::SPINE_BACK * f.h;
+    place_hips(&mut lgl, &mut lgr, &torso, f, back, neck);
+
+    let mut joints: Vec<Joint> = Vec::new();
+    let chest = put_spine(&mut joints, &torso, (lgl.root + lgr.root) * 0.5, neck, back);
+    joints.push(joint(Bone::Neck, neck, head, 0.6));
+    joints.push(joint(Bone::Head, head, head_top, 0.7));
+    for (l, side) in [(&al, 0usize), (&ar, 1)] {
+        put_arm(&mut joints, l, side, [chest, neck], &torso, f);
+    }
+    for (l, side) in [(&lgl, 0usize), (&lgr, 1)] {
+        put_leg(&mut joints, l, side);
+    }
+    in_hierarchy_order(joints, up, front, height)
+}
+
+fn joint(bone: Bone, position: Vec3, tail: Vec3, confidence: f32) -> Joint {
+    Joint {
+        bone,
+        parent: None,
+        position,
+        tail,
+        confidence,
+    }
+}
+
+/// Which arm chain and which leg chain is the person's left (index 0 or 1 of
+/// `sk.arms`, `sk.legs`), the right second: the chain whose points lie further along
+/// `left` from the torso's middle.
+fn left_and_right(sk: &CurveSkeleton, torso: &Polyline, left: Vec3) -> ([usize; 2], [usize; 2]) {
+    let torso_mid = torso.at(torso.length() * 0.5);
+    let side = |c: &Chain| {
+        let pts = sk.chain_points(c);
+        let mean = pts.iter().copied().sum::<Vec3>() / pts.len().max(1) as f32;
+        (mean - torso_mid).dot(left)
+    };
+    let pick = |c: &[Chain; 2]| {
+        if side(&c[0]) >= side(&c[1]) {
+            [0, 1]
+        } else {
+            [1, 0]
+        }
+    };
+    (pick(&sk.arms), pick(&sk.legs))
+}
+
+/// A limb's chain as a polyline from its branch's surface tip inwards: s = 0 at the tip.
+fn from_tip(sk: &CurveSkeleton, c: &Chain, tip: Vec3) -> Polyline {
+    let mut pts = sk.chain_points(c);
+    pts.push(tip);
+    pts.reverse();
+    Polyline::new(pts)
+}
+
+/// The head chain from the head top continued down the torso, so the neck can lie
+/// below the junction.
+fn head_line(sk: &CurveSkeleton) -> Polyline {
+    let mut pts = sk.chain_points(&sk.head);
+    pts.push(sk.tips[0]);
+    pts.reverse();
+    let mut t = sk.chain_points(&sk.torso);
+    t.reverse();
+    pts.extend(t.into_iter().skip(1));
+    Polyline::new(pts)
+}
+
+/// A limb from its tip: the end joint (wrist, ankle) at `tip_len`, the middle joint at
+/// the bend or by proportion, the root joint by proportion.
+fn read_limb(pl: &Polyline, spec: &LimbSpec, h: f32) -> Limb {
+    let (tip_len, lower, upper) = (spec.tip_len, spec.lower, spec.upper);
+    let mut s_end = (tip_len * h).min(pl.length() * 0.3);
+    if spec.corner {
+        // The ankle is the corner where the shin turns into the foot.
+        let (s, depth) = pl.bend(0.0, (2.2 * tip_len * h).min(pl.length() * 0.5));
+        if depth > 0.15 * tip_len * h {
+            s_end = s;
+        }
+    }
+    let s_mid_nominal = s_end + lower * h;
+    // The bend is looked for around the nominal middle joint only: the limb's
+    // far end curves into the body at the junction, which is no elbow or knee.
+    let window = 0.35 * lower * h;
+    let (s_bend, depth) = pl.bend(
+        s_mid_nominal - window,
+        (s_mid_nominal + window).min(pl.length()),
+    );
+    let span = 2.0 * window;
+    let (s_mid, conf) = if depth > 0.12 * span {
+        (s_bend, 0.9)
+    } else {
+        (s_mid_nominal, 0.5)
+    };
+    // The root joint (shoulder, hip) on the upper segment's axis, extended from the
+    // middle joint by its length: the chain itself bends into the torso there.
+    let mid = pl.at(s_mid);
+    let axis = (pl.at(s_mid + 0.6 * upper * h) - mid).normalize_or(Vec3::ZERO);
+    let root = if axis == Vec3::ZERO {
+        pl.at(s_mid + upper * h)
+    } else {
+        mid + axis * upper * h
+    };
+    let end = if spec.corner {
+        on_lower_axis(pl, s_end, h)
+    } else {
+        pl.at(s_end)
+    };
+    Limb {
+        root,
+        mid,
+        end,
+        tip: pl.at(0.0),
+        mid_conf: conf,
+    }
+}
+
+/// The hip joints: front-to-back at the spine's depth (the torso line nearest, moved
+/// `back`), left-right and height from the thighs, then symmetric and level.
+fn place_hips(l: &mut Limb, r: &mut Limb, torso: &Polyline, f: Frame, back: Vec3, neck: Vec3) {
+    for leg in [&mut *l, &mut *r] {
+        if let Some(c) = closest_on(torso, leg.root) {
+            leg.root += f.front * (c - leg.root).dot(f.front) + back;
+        }
+    }
+    symmetric_hips(&mut l.root, &mut r.root, f.left, neck, f.h);
+}
+
+/// Hips, spine and chest on the torso line between the hips and the neck, at the
+/// spine's depth; returns the chest joint.
+fn put_spine(
+    joints: &mut Vec<Joint>,
+    torso: &Polyline,
+    hips: Vec3,
+    neck: Vec3,
+    back: Vec3,
+) -> Vec3 {
+    let spine = hips.lerp(neck, 0.3);
+    let chest = hips.lerp(neck, 0.62);
+    let spine = closest_on(torso, spine).map(|c| c + back).unwrap_or(spine);
+    let chest = closest_on(torso, chest).map(|c| c + back).unwrap_or(chest);
+    joints.push(joint(Bone::Hips, hips, spine, 0.7));
+    joints.push(joint(Bone::Spine, spine, chest, 0.6));
+    joints.push(joint(Bone::Chest, chest, neck, 0.6));
+    chest
+}
+
+/// One arm's shoulder (clavicle), upper arm, forearm and hand joints; `side` 0 is the
+/// person's left.
+fn put_arm(
+    joints: &mut Vec<Joint>,
+    l: &Limb,
+    side: usize,
+    [chest, neck]: [Vec3; 2],
+    torso: &Polyline,
+    f: Frame,
+) {
+    use proportion as p;
+    use Bone::*;
+    let [sh, ua, la, hd] = [
+        [LeftShoulder, LeftUpperArm, LeftLowerArm, LeftHand],
+        [RightShoulder, RightUpperArm, RightLowerArm, RightHand],
+    ][side];
+    let h = f.h;
+    // The shoulder (clavicle) starts beside the neck, a little below it.
+    let clav = chest.lerp(neck, 0.75);
+    // The shoulder joint: 30 % from the arm (its upper segment's axis), 70 % from
+    // the torso (beside and below the neck by proportion) — an arm held forward
+    // or up blurs the first much more than a broad or narrow torso the second.
+    let sign = if side == 0 { 1.0 } else { -1.0 };
+    let by_torso = neck + f.left * sign * p::SHOULDER_OUT * h - f.up * p::SHOULDER_DOWN * h;
+    // An arm held against the torso has no upper arm in its chain (the branch
+    // begins at the elbow, where it leaves the torso): its axis points anywhere.
+    let mut shoulder = if (l.root - by_torso).length() > 0.5 * p::UPPER_ARM * h {
+        by_torso
+    } else {
+        l.root.lerp(by_torso, 0.7)
+    };
+    // Front to back, the shoulder joints lie at the torso's mid-depth beside them,
+    // in front of the cervical spine the neck line follows: the torso's centre line
+    // nearest the shoulder gives the depth.
+    if let Some(c) = closest_on(torso, shoulder) {
+        shoulder += f.front * (c - shoulder).dot(f.front);
+    }
+    // An elbow too far from where the upper arm and the forearm can reach came
+    // from a chain that wanders (an arm fused with the torso): it is placed by the
+    // two bones' lengths instead, bent back (elbows point behind the body) and a
+    // little out, as an IK solver would.
+    let (upper, lower) = (p::UPPER_ARM * h, p::FOREARM * h);
+    let fits = |d: f32, nominal: f32| (0.6 * nominal..=1.5 * nominal).contains(&d);
+    let (elbow, elbow_conf) =
+        if fits((l.mid - shoulder).length(), upper) && fits((l.end - l.mid).length(), lower) {
+            (l.mid, l.mid_conf)
+        } else {
+            let out = f.left * sign;
+            (
+                two_bone_middle(shoulder, l.end, upper, lower, out * 0.25 - f.front),
+                0.3,
+            )
+        };
+    joints.push(joint(sh, clav, shoulder, 0.5));
+    joints.push(joint(ua, shoulder, elbow, 0.6));
+    joints.push(joint(la, elbow, l.end, elbow_conf));
+    joints.push(joint(hd, l.end, l.tip, 0.6));
+}
+
+/// One leg's thigh, shin, foot and toes joints; `side` 0 is the person's left.
+fn put_leg(joints: &mut Vec<Joint>, l: &Limb, side: usize) {
+    use Bone::*;
+    let [ul, ll, ft, toe] = [
+        [LeftUpperLeg, LeftLowerLeg, LeftFoot, LeftToes],
+        [RightUpperLeg, RightLowerLeg, RightFoot, RightToes],
+    ][side];
+    let toes = l.end.lerp(l.tip, 0.65);
+    joints.push(joint(ul, l.root, l.mid, 0.6));
+    joints.push(joint(ll, l.mid, l.end, l.mid_conf));
+    joints.push(joint(ft, l.end, toes, 0.6));
+    joints.push(joint(toe, toes, l.tip, 0.4));
+}
+
+/// The rig with its joints in hierarchy order (parents first, [`Bone::ALL`]) and
+/// linked to their parents.
+fn in_hierarchy_order(joints: Vec<Joint>, up: Vec3, front: Vec3, height: f32) -> Rig {
+    let mut sorted: Vec<Joint> = Vec::new();
+    for b in Bone::ALL {
+        if let Some(j) = joints.iter().find(|j| j.bone == b) {
+            sorted.push(j.clone());
+        }
+    }
+    link_parents(&mut sorted);
+    Rig {
+        joints: sorted,
+        up,
+        front,
+        height,
+    }
+}
+
+/// The ankle on the shin's axis: the skeleton turns the corner into the foot through
+/// the foot's middle, in front of and below the joint, while the ankle (between the
+/// malleoli) lies on the line of the lower shin. The point at arc `s_end` (from the toe
+/// tip) projected onto the straight line fitted to the shin between 4 and 14 % of the
+/// height above it. Alone (before [`ankles_above_the_heels`]) it took the ankles of the
+/// dev meshes and the five artists' characters from 1.07 and 0.95 % of the height off
+/// to 0.91 and 0.64 %, the front-to-back offset from +0.6 % to about 0.
+fn on_lower_axis(pl: &Polyline, s_end: f32, h: f32) -> Vec3 {
+    let at = pl.at(s_end);
+    if s_end + 0.14 * h > pl.length() {
+        return at;
+    }
+    let shin: Vec<Vec3> = (0..=8)
+        .map(|k| pl.at(s_end + (0.04 + 0.0125 * k as f32) * h))
+        .collect();
+    let axis = crate::normalize::pca(&shin);
+    let (c, u) = (axis.mean, axis.axes[0]);
+    if !u.is_finite() || axis.eigenvalues[0] <= 0.0 {
+        return at;
+    }
+    c + u * (at - c).dot(u)
+}
+
+/// The hip joints lie on either side of the midline between them, at the half-width
+/// the thighs give within what pelvises measure (hip joints 0.09–0.14 of the height
+/// apart on every artist's skeleton here), and level with each other across the
+/// pelvis — along the line from between them to the neck — within `HIP_TILT` of the
+/// height: the pelvis is one bone, and a raised knee or a leg bent up in a tree pose,
+/// whose thigh traced back from the knee lands high, must not tilt it (such thighs put
+/// the hip joints 5–15 % of the height apart in height; a walking pelvis drops some 5°,
+/// 1 % of the height across the hip joints, and the bound allows twice that). Each
+/// keeps its own depth. Thighs fused by a skirt or pressed together, or a raised knee
+/// whose axis runs across the pelvis, collapse or cross the width the thighs give; the
+/// bounds hold it.
+fn symmetric_hips(l: &mut Vec3, r: &mut Vec3, left: Vec3, neck: Vec3, h: f32) {
+    const HIP_TILT: f32 = 0.02;
+    let mid = (*l + *r).dot(left) * 0.5;
+    let half = (0.5 * (*l - *r).dot(left)).clamp(0.045 * h, 0.07 * h);
+    *l += left * (mid + half - l.dot(left));
+    *r += left * (mid - half - r.dot(left));
+    let to_neck = neck - (*l + *r) * 0.5;
+    let pelvis_up = (to_neck - left * to_neck.dot(left)).normalize_or_zero();
+    let (hl, hr) = (l.dot(pelvis_up), r.dot(pelvis_up));
+    let (level, apart) = (
+        (hl + hr) * 0.5,
+        (0.5 * (hl - hr)).clamp(-0.5 * HIP_TILT * h, 0.5 * HIP_TILT * h),
+    );
+    *l += pelvis_up * (level + apart - hl);
+    *r += pelvis_up * (level - apart - hr);
+}
+/// The middle joint of a two-bone limb from its ends and bone lengths, bent towards
+/// `pole` (the joint lies on the line when the limb is stretched out).
+fn two_bone_middle(root: Vec3, end: Vec3, upper: f32, lower: f32, pole: Vec3) -> Vec3 {
+    let d = (end - root).length();
+    let axis = (end - root).normalize_or_zero();
+    if d >= upper + lower || d <= (upper - lower).abs() || axis == Vec3::ZERO {
+        return root + axis * d * upper / (upper + lower);
+    }
+    let along = (upper * upper - lower * lower + d * d) / (2.0 * d);
+    let across = (upper * upper - along * along).max(0.0).sqrt();
+    let bend = (pole - axis * pole.dot(axis)).normalize_or(axis.any_orthonormal_vector());
+    root + axis * along + bend * across
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rig::stick::stick_skeleton;
+
+    #[test]
+    fn the_corner_into_the_foot_moves_onto_the_shin_line() {
+        let v = Vec3::new;
+        // From the toe tip inwards: the foot forward along z, the corner cut through the
+        // foot's middle (2 cm in front of the shin's line), the shin straight up x = z = 0.
+        let pl = Polyline::new(vec![
+            v(0.0, 0.03, 0.2),
+            v(0.0, 0.06, 0.02),
+            v(0.0, 0.12, 0.0),
+            v(0.0, 0.6, 0.0),
+        ]);
+        let s = pl.arc_at_nearest_vertex(v(0.0, 0.06, 0.02)).unwrap_or(0.0);
+        let ankle = on_lower_axis(&pl, s, 1.8);
+        assert!(ankle.z.abs() < 1e-3 && ankle.x.abs() < 1e-3, "{ankle}");
+        assert!((ankle.y - 0.06).abs() < 1e-3, "{ankle}");
+    }
+
+    #[test]
+    fn a_raised_thigh_does_not_tilt_the_pelvis() {
+        let (h, neck) = (1.7, Vec3::new(0.0, 1.45, 0.02));
+        // The raised leg's thigh, traced back from its knee, lands 9 cm high.
+        let (mut l, mut r) = (Vec3::new(0.09, 1.0, 0.02), Vec3::new(-0.09, 0.91, 0.02));
+        symmetric_hips(&mut l, &mut r, Vec3::X, neck, h);
+        assert!((l.y - r.y).abs() <= 0.02 * h + 1e-3, "{l} {r}");
+        assert!(((l.y + r.y) * 0.5 - 0.955).abs() < 1e-5, "{l} {r}");
+        assert!(
+            (l.x - 0.09).abs() < 1e-5 && (r.x + 0.09).abs() < 1e-5,
+            "{l} {r}"
+        );
+        assert!(
+            (l.z - 0.02).abs() < 1e-3 && (r.z - 0.02).abs() < 1e-3,
+            "depths: {l} {r}"
+        );
+        // A mild tilt (a walking pelvis) is kept as it is.
+        let (mut l, mut r) = (Vec3::new(0.09, 0.96, 0.0), Vec3::new(-0.09, 0.95, 0.0));
+        symmetric_hips(&mut l, &mut r, Vec3::X, neck, h);
+        assert!(
+            (l.y - 0.96).abs() < 1e-5 && (r.y - 0.95).abs() < 1e-5,
+            "{l} {r}"
+        );
+    }
+
+    #[test]
+    fn an_arm_held_against_the_torso_still_gets_its_shoulder() {
+        let v = Vec3::new;
+        let joint =
+            |rig: &Rig, b: Bone| rig.joints.iter().find(|j| j.bone == b).map(|j| j.position);
+        // Free: out from the neck, down to the hand. Against the torso: its chain
+        // begins at the elbow and joins the torso at the waist.
+        let free = [
+            v(0.0, 1.5, 0.0),
+            v(0.18, 1.42, 0.0),
+            v(0.24, 1.12, 0.0),
+            v(0.27, 0.85, 0.02),
+        ];
+        let pressed = [v(0.0, 1.08, 0.0), v(0.24, 1.12, 0.0), v(0.27, 0.85, 0.02)];
+        let rig = |arm: &[Vec3]| build_rig(&stick_skeleton(arm), Vec3::Y, Vec3::Z, 1.8);
+        let (a, b) = (rig(&free), rig(&pressed));
+        let (sa, sb) = (joint(&a, Bone::LeftUpperArm), joint(&b, Bone::LeftUpperArm));
+        let (Some(sa), Some(sb)) = (sa, sb) else {
+            panic!("no left shoulder")
+        };
+        assert!(sa.y > 1.3, "free arm's shoulder at {sa}");
+        assert!((sa - sb).length() < 0.05 * 1.8, "shoulders {sa} and {sb}");
+    }
+
+    #[test]
+    fn two_bone_middle_keeps_both_lengths_and_bends_to_the_pole() {
+        let (root, end) = (Vec3::ZERO, Vec3::new(0.0, -0.4, 0.0));
+        let m = two_bone_middle(root, end, 0.26, 0.25, -Vec3::Z);
+        assert!(((m - root).length() - 0.26).abs() < 1e-4, "{m}");
+        assert!(((end - m).length() - 0.25).abs() < 1e-4, "{m}");
+        assert!(m.z < -0.1 && m.x.abs() < 1e-5, "bent back: {m}");
+        // Stretched beyond reach: on the line, split by the lengths.
+        let far = Vec3::new(0.0, -0.6, 0.0);
+        let s = two_bone_middle(root, far, 0.3, 0.3, -Vec3::Z);
+        assert!((s - Vec3::new(0.0, -0.3, 0.0)).length() < 1e-5, "{s}");
+    }
+}

@@ -1,0 +1,23 @@
+//! The rig stage: a named curve skeleton in, a humanoid rig out — checked, then skinned.
+//!
+//! - [`humanoid`]: joints at anatomical places on the skeleton's chains, a hierarchy
+//!   rooted at the hips, the person's left told from their right ([`build_rig`]).
+//! - [`body_fit`]: joints fitted to the body itself once the rig stands (ankles above the
+//!   heels, elbows and knees brought back inside).
+//! - [`check`]: the self-check every rig passes before anything is written, or the
+//!   reason it is refused.
+//! - [`joints`] and [`polyline`]: the bones and their names per preset; chains as
+//!   arc-length polylines.
+
+pub mod body_fit;
+pub mod check;
+pub mod humanoid;
+pub mod joints;
+pub(crate) mod polyline;
+#[cfg(test)]
+pub(crate) mod stick;
+
+pub use body_fit::{ankles_above_the_heels, settle_middle_joints};
+pub use humanoid::{build_rig, rig_up, stature};
+pub use joints::{link_parents, Bone, Joint, Naming, Rig};
+pub(crate) use polyline::Polyline;

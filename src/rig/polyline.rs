@@ -1,0 +1,129 @@
+//! Skeleton chains as polylines with arc-length lookups: where along a limb a joint
+//! sits, where it bends, which point of the torso line is nearest.
+
+use crate::graph::{Chain, CurveSkeleton};
+use glam::Vec3;
+
+/// A polyline with arc-length lookups.
+pub(crate) struct Polyline {
+    pts: Vec<Vec3>,
+    cum: Vec<f32>,
+}
+
+impl Polyline {
+    pub(crate) fn new(pts: Vec<Vec3>) -> Self {
+        let mut cum = vec![0.0];
+        for w in pts.windows(2) {
+            let last = *cum.last().unwrap_or(&0.0);
+            cum.push(last + (w[1] - w[0]).length());
+        }
+        Polyline { pts, cum }
+    }
+    pub(crate) fn length(&self) -> f32 {
+        *self.cum.last().unwrap_or(&0.0)
+    }
+    /// The arc length at each vertex, from 0 at the first.
+    pub(crate) fn arcs(&self) -> &[f32] {
+        &self.cum
+    }
+    /// The arc length at the vertex nearest `p` (none for an empty polyline).
+    pub(crate) fn arc_at_nearest_vertex(&self, p: Vec3) -> Option<f32> {
+        self.pts
+            .iter()
+            .zip(&self.cum)
+            .min_by(|a, b| {
+                (*a.0 - p)
+                    .length_squared()
+                    .total_cmp(&(*b.0 - p).length_squared())
+            })
+            .map(|(_, &s)| s)
+    }
+    /// The point at arc length `s` (clamped; extrapolated linearly past the ends).
+    pub(crate) fn at(&self, s: f32) -> Vec3 {
+        let n = self.pts.len();
+        if n == 0 {
+            return Vec3::ZERO;
+        }
+        if n == 1 {
+            return self.pts[0];
+        }
+        let s = s.clamp(0.0, self.length());
+        let k = self.cum.partition_point(|&c| c < s).clamp(1, n - 1);
+        let (a, b) = (self.pts[k - 1], self.pts[k]);
+        let seg = self.cum[k] - self.cum[k - 1];
+        let t = if seg > 0.0 {
+            (s - self.cum[k - 1]) / seg
+        } else {
+            0.0
+        };
+        a.lerp(b, t)
+    }
+    /// The first point whose straight-line distance from the start reaches `d`
+    /// (interpolated along the segment that crosses it; the end if none does).
+    pub(crate) fn at_distance_from_start(&self, d: f32) -> Vec3 {
+        let Some(&start) = self.pts.first() else {
+            return Vec3::ZERO;
+        };
+        for w in self.pts.windows(2) {
+            let (da, db) = ((w[0] - start).length(), (w[1] - start).length());
+            if da < d && db >= d {
+                let t = if db > da { (d - da) / (db - da) } else { 0.0 };
+                return w[0].lerp(w[1], t);
+            }
+        }
+        *self.pts.last().unwrap_or(&start)
+    }
+
+    /// The point of strongest bend between arc lengths `lo` and `hi`, with the bend's
+    /// depth (distance from the chord) — for elbows and knees.
+    pub(crate) fn bend(&self, lo: f32, hi: f32) -> (f32, f32) {
+        let a = self.at(lo);
+        let b = self.at(hi);
+        let chord = (b - a).normalize_or_zero();
+        let mut best = ((lo + hi) * 0.5, 0.0f32);
+        let steps = 40;
+        for i in 1..steps {
+            let s = lo + (hi - lo) * i as f32 / steps as f32;
+            let p = self.at(s) - a;
+            let d = (p - chord * p.dot(chord)).length();
+            if d > best.1 {
+                best = (s, d);
+            }
+        }
+        best
+    }
+}
+
+pub(crate) fn chain_polyline(sk: &CurveSkeleton, c: &Chain) -> Polyline {
+    Polyline::new(sk.chain_points(c))
+}
+
+/// The point of the polyline nearest `q` (none when it has fewer than two points).
+pub(crate) fn closest_on(pl: &Polyline, q: Vec3) -> Option<Vec3> {
+    pl.pts
+        .windows(2)
+        .map(|w| crate::geometry::closest_on_segment(q, w[0], w[1]))
+        .min_by(|a, b| {
+            (*a - q)
+                .length_squared()
+                .total_cmp(&(*b - q).length_squared())
+        })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn polyline_arc_length_and_bend() {
+        let pl = Polyline::new(vec![
+            Vec3::ZERO,
+            Vec3::new(1.0, 0.0, 0.0),
+            Vec3::new(1.0, 1.0, 0.0),
+        ]);
+        assert!((pl.length() - 2.0).abs() < 1e-6);
+        assert!((pl.at(1.5) - Vec3::new(1.0, 0.5, 0.0)).length() < 1e-6);
+        let (s, d) = pl.bend(0.0, 2.0);
+        assert!((s - 1.0).abs() < 0.06 && d > 0.6, "{s} {d}");
+    }
+}
