@@ -12,7 +12,6 @@ pub mod bvh;
 pub mod check;
 pub mod contact;
 pub mod debug;
-pub mod draw;
 pub mod error;
 pub mod export;
 pub mod geometry;
