@@ -476,7 +476,7 @@ fn a_sparse_cloud_is_told_its_point_count() {
 }
 
 /// `rig --debug-dir` draws the rig and, per limb, the radius along its chain with the
-/// rig's joints marked (06_profiles: four panels, the arms' green and the legs' orange).
+/// rig's joints marked (06_profiles: four panels, the left limbs blue and the right red).
 #[test]
 fn rig_debug_dir_draws_the_rig_and_the_limb_profiles() {
     let d = tmpdir("rigdbg");
@@ -501,10 +501,49 @@ fn rig_debug_dir_draws_the_rig_and_the_limb_profiles() {
         let px = &buf[..info.buffer_size()];
         let coloured = |rgb: [u8; 3]| px.chunks(3).filter(|c| *c == rgb).count();
         assert!(info.width >= 500 && info.height >= 300, "{png}");
-        if png == "06_profiles.png" {
-            // The arms' and the legs' curves are drawn.
-            assert!(coloured([20, 150, 40]) > 200, "arm curve");
-            assert!(coloured([200, 120, 0]) > 200, "leg curve");
+        // The person's left and right in their colours, in both pictures (06: a left
+        // and a right curve each for the arms and the legs).
+        let (left, right) = (slicerig::debug::LEFT, slicerig::debug::RIGHT);
+        assert!(coloured(left) > 400, "{png}: left");
+        assert!(coloured(right) > 400, "{png}: right");
+    }
+}
+
+/// The width and height of the PNG at `path`.
+fn png_size(path: &Path) -> (u32, u32) {
+    let file = std::fs::File::open(path).expect("a picture");
+    let reader = png::Decoder::new(std::io::BufReader::new(file))
+        .read_info()
+        .expect("a png");
+    let info = reader.info();
+    (info.width, info.height)
+}
+
+/// Every `--debug-dir` picture, of every stage and of two different bodies (a scan
+/// and a mesh of other proportions), has one and the same size.
+#[test]
+fn every_debug_picture_of_every_scan_has_one_size() {
+    let d = tmpdir("picture-size");
+    let mut sizes = Vec::new();
+    for (k, input) in ["scan.ply", "mesh.obj"].iter().enumerate() {
+        let dbg = d.join(format!("debug{k}"));
+        let out = d.join(format!("out{k}.glb"));
+        let extra = ["-q", "--debug-dir", dbg.to_str().expect("utf-8")];
+        let (code, err) = rig(&samples().join(input), &out, &extra);
+        assert_eq!(code, 0, "{input}: {err}");
+        let mut names: Vec<_> = std::fs::read_dir(&dbg)
+            .expect("pictures")
+            .map(|e| e.expect("entry").file_name())
+            .collect();
+        names.sort();
+        assert_eq!(names.len(), 7, "{input}: {names:?}");
+        for n in names {
+            sizes.push((input, n.clone(), png_size(&dbg.join(n))));
         }
+    }
+    let first = sizes[0].2;
+    assert!(first.0 >= 800 && first.1 >= 600, "{first:?}");
+    for (input, name, size) in &sizes {
+        assert_eq!(*size, first, "{input} {name:?}");
     }
 }

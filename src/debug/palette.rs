@@ -3,6 +3,7 @@
 
 use super::raster::Rgb;
 use crate::graph::Part;
+use crate::humanoid::Bone;
 
 /// A distinct colour for index `i` (for regions/parts), readable on white.
 ///
@@ -57,14 +58,63 @@ fn hsv_to_rgb(h: f64, s: f64, v: f64) -> [f64; 3] {
     }
 }
 
-/// The colour of a body part in the skeleton pictures.
-pub fn part_colour(p: Part) -> Rgb {
-    match p {
-        Part::Torso => [200, 30, 30],
-        Part::Head => [30, 30, 200],
-        Part::Arm => [20, 150, 40],
-        Part::Leg => [200, 120, 0],
+/// Which side of the person a limb or joint lies on; the torso and head are in the middle.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Side {
+    Left,
+    Right,
+    Middle,
+}
+
+/// The person's left, in every picture that shows limbs (04, 05, 06).
+pub const LEFT: Rgb = [20, 90, 215];
+/// The person's right.
+pub const RIGHT: Rgb = [215, 45, 25];
+/// The torso: pelvis to neck.
+pub const TORSO: Rgb = [85, 85, 85];
+/// The head.
+pub const HEAD: Rgb = [20, 150, 50];
+
+/// The colour of a skeleton chain: the torso and head by part, the limbs by side.
+pub fn part_colour(p: Part, side: Side) -> Rgb {
+    match (p, side) {
+        (Part::Head, _) => HEAD,
+        (Part::Torso, _) | (_, Side::Middle) => TORSO,
+        (_, Side::Left) => LEFT,
+        (_, Side::Right) => RIGHT,
     }
+}
+
+/// The side of the person a rig bone belongs to.
+pub fn bone_side(b: Bone) -> Side {
+    use Bone::*;
+    match b {
+        Hips | Spine | Chest | Neck | Head => Side::Middle,
+        LeftShoulder | LeftUpperArm | LeftLowerArm | LeftHand | LeftUpperLeg | LeftLowerLeg
+        | LeftFoot | LeftToes => Side::Left,
+        RightShoulder | RightUpperArm | RightLowerArm | RightHand | RightUpperLeg
+        | RightLowerLeg | RightFoot | RightToes => Side::Right,
+    }
+}
+
+/// The colour of a rig bone, as [`part_colour`] colours the chain it lies on.
+pub fn bone_colour(b: Bone) -> Rgb {
+    match (b, bone_side(b)) {
+        (Bone::Head, _) => HEAD,
+        (_, Side::Middle) => TORSO,
+        (_, Side::Left) => LEFT,
+        (_, Side::Right) => RIGHT,
+    }
+}
+
+/// The key to [`LEFT`] and [`RIGHT`], and with `middle` to [`TORSO`] and [`HEAD`].
+pub fn side_legend(middle: bool) -> Vec<(String, Rgb)> {
+    let mut keys = vec![("left".to_string(), LEFT), ("right".to_string(), RIGHT)];
+    if middle {
+        keys.push(("torso".to_string(), TORSO));
+        keys.push(("head".to_string(), HEAD));
+    }
+    keys
 }
 
 #[cfg(test)]
@@ -93,5 +143,31 @@ mod tests {
             }
         }
         let _ = palette(usize::MAX);
+    }
+
+    #[test]
+    fn sides_are_told_apart_the_same_way_everywhere() {
+        let keys = [LEFT, RIGHT, TORSO, HEAD];
+        for (i, a) in keys.iter().enumerate() {
+            let luma =
+                0.2126 * f32::from(a[0]) + 0.7152 * f32::from(a[1]) + 0.0722 * f32::from(a[2]);
+            assert!(luma <= 0.5 * 255.0, "{a:?} too light on white");
+            for b in &keys[i + 1..] {
+                let d: i32 = a
+                    .iter()
+                    .zip(b)
+                    .map(|(&x, &y)| (i32::from(x) - i32::from(y)).abs())
+                    .sum();
+                assert!(d >= 150, "{a:?} ~ {b:?}");
+            }
+        }
+        use Bone::*;
+        assert_eq!(bone_colour(LeftHand), part_colour(Part::Arm, Side::Left));
+        assert_eq!(bone_colour(RightToes), part_colour(Part::Leg, Side::Right));
+        assert_eq!(bone_colour(Chest), part_colour(Part::Torso, Side::Middle));
+        assert_eq!(bone_colour(Head), part_colour(Part::Head, Side::Middle));
+        let left = Bone::ALL.iter().filter(|b| bone_side(**b) == Side::Left);
+        let right = Bone::ALL.iter().filter(|b| bone_side(**b) == Side::Right);
+        assert_eq!((left.count(), right.count()), (8, 8));
     }
 }

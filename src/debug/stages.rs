@@ -1,9 +1,10 @@
 //! Which picture each stage of a run gets: 01_slices … 05_rig, front and side.
 
-use super::palette::{palette, part_colour};
+use super::palette::{bone_colour, palette, part_colour, side_legend, Side};
 use super::raster::Rgb;
 use super::scene::Scene;
-use super::views::render_views;
+use super::views::{render_views, PICTURE_SIZE};
+use crate::graph::{Chain, CurveSkeleton};
 use crate::skeleton::{SkeletonResult, Stages};
 use glam::Vec3;
 use std::path::Path;
@@ -33,7 +34,7 @@ pub fn write_stages(
         ("03_initial.png", initial(r, &sample)),
     ];
     for (name, s) in &pictures {
-        render_views(&dir.join(name), s, up, front, 500)?;
+        render_views(&dir.join(name), s, up, front, PICTURE_SIZE)?;
     }
     Ok(())
 }
@@ -63,21 +64,32 @@ fn slices(r: &Stages, sample: &[Vec3]) -> Scene {
     s
 }
 
-/// 1b. The solid body: its cells, darker the deeper they lie.
+/// 1b. The solid body: its cells, darker the deeper they lie. Deeper cells are drawn
+/// over shallower ones, so each pixel shows the deepest cell behind it and the core
+/// of every part stands out dark.
 fn solid(r: &Stages) -> Scene {
     let mut s = Scene {
         title: "solid body (cells by depth)".into(),
+        cell_size: r.grid.size,
+        legend: vec![
+            ("surface".into(), depth_colour(0.0)),
+            ("deepest".into(), depth_colour(1.0)),
+        ],
         ..Default::default()
     };
     let max_depth = r.depth.iter().copied().fold(1.0f32, f32::max);
-    for (i, &inside) in r.solid.iter().enumerate() {
-        if inside {
+    let mut cells: Vec<(f32, Vec3)> = (r.solid.iter().enumerate())
+        .filter(|(_, inside)| **inside)
+        .map(|(i, _)| {
             let t = (r.depth[i] / max_depth).clamp(0.0, 1.0);
-            let v = (220.0 - 200.0 * t) as u8;
-            s.points
-                .push((r.frame.to_input(r.grid.centre(r.grid.cell(i))), [v, v, 255]));
-        }
-    }
+            (t, r.frame.to_input(r.grid.centre(r.grid.cell(i))))
+        })
+        .collect();
+    cells.sort_by(|a, b| a.0.total_cmp(&b.0));
+    s.cells = cells
+        .into_iter()
+        .map(|(t, p)| (p, depth_colour(t)))
+        .collect();
     // The seams the solid was cut along, in red: where touching parts were parted.
     for sm in &r.seams {
         s.lines.push((sm.a, sm.b, [230, 0, 0]));
@@ -89,6 +101,12 @@ fn solid(r: &Stages) -> Scene {
         );
     }
     s
+}
+
+/// Light blue at the surface (`t` = 0) to deep navy at the deepest cell (`t` = 1).
+fn depth_colour(t: f32) -> Rgb {
+    let mix = |a: f32, b: f32| (a + (b - a) * t).round() as u8;
+    [mix(175.0, 10.0), mix(200.0, 20.0), mix(250.0, 110.0)]
 }
 
 /// 2. Region centres (skeleton candidates) over the points.
@@ -156,34 +174,65 @@ pub fn write_skeleton_stages(
     r: &SkeletonResult,
 ) -> std::io::Result<()> {
     write_stages(dir, points, &r.stages, r.up, r.front)?;
-    let sample = preview(points);
-    let (up, front) = (r.up, r.front);
+    let s = optimised(&r.skeleton, &preview(points), r.up, r.front);
+    render_views(
+        &dir.join("04_skeleton.png"),
+        &s,
+        r.up,
+        r.front,
+        PICTURE_SIZE,
+    )
+}
 
-    // 4. The optimised skeleton, by part.
+/// Picture 4, the optimised skeleton: the torso and head by part, the limbs by the
+/// person's side.
+fn optimised(sk: &CurveSkeleton, sample: &[Vec3], up: Vec3, front: Vec3) -> Scene {
     let mut s = Scene {
         title: "optimised skeleton".into(),
+        legend: side_legend(true),
         ..Default::default()
     };
     s.points = sample.iter().map(|p| (*p, [200, 200, 200])).collect();
-    let sk = &r.skeleton;
-    for c in sk.chains() {
+    let [arms, legs] = [&sk.arms, &sk.legs].map(|pair| sides(sk, pair, up, front));
+    let sided = [
+        (&sk.torso, Side::Middle),
+        (&sk.head, Side::Middle),
+        (&sk.arms[0], arms[0]),
+        (&sk.arms[1], arms[1]),
+        (&sk.legs[0], legs[0]),
+        (&sk.legs[1], legs[1]),
+    ];
+    for (c, side) in sided {
+        let colour = part_colour(c.part, side);
         for w in c.nodes.windows(2) {
-            s.lines.push((
-                sk.nodes[w[0]].position,
-                sk.nodes[w[1]].position,
-                part_colour(c.part),
-            ));
+            s.lines
+                .push((sk.nodes[w[0]].position, sk.nodes[w[1]].position, colour));
         }
         for &i in &c.nodes {
-            s.markers
-                .push((sk.nodes[i].position, part_colour(c.part), 2.5));
+            s.markers.push((sk.nodes[i].position, colour, 2.5));
         }
     }
-    render_views(&dir.join("04_skeleton.png"), &s, up, front, 500)?;
-    Ok(())
+    s
 }
 
-/// Writes 05_rig.png: the joints and bones with their names.
+/// Which of two arms (or legs) is the person's left: the one lying further along
+/// `up × front` — the rule the rig names them by (`humanoid::build_rig`), here with the
+/// skeleton's own up and front.
+fn sides(sk: &CurveSkeleton, pair: &[Chain; 2], up: Vec3, front: Vec3) -> [Side; 2] {
+    let left_dir = up.cross(front);
+    let along = |c: &Chain| {
+        let pts = sk.chain_points(c);
+        pts.iter().map(|p| p.dot(left_dir)).sum::<f32>() / pts.len().max(1) as f32
+    };
+    if along(&pair[0]) >= along(&pair[1]) {
+        [Side::Left, Side::Right]
+    } else {
+        [Side::Right, Side::Left]
+    }
+}
+
+/// Writes 05_rig.png: the joints and bones with their names, the person's left and
+/// right in their colours.
 pub fn write_rig(
     dir: &Path,
     points: &[Vec3],
@@ -193,17 +242,18 @@ pub fn write_rig(
     std::fs::create_dir_all(dir)?;
     let mut s = Scene {
         title: "rig".into(),
+        legend: side_legend(true),
         ..Default::default()
     };
     s.points = preview(points)
         .into_iter()
         .map(|p| (p, [200, 200, 200]))
         .collect();
-    for (i, j) in rig.joints.iter().enumerate() {
-        let c = palette(i);
+    for j in &rig.joints {
+        let c = bone_colour(j.bone);
         s.lines.push((j.position, j.tail, c));
         s.markers.push((j.position, c, 4.0));
         s.labels.push((j.position, naming.name(j.bone), c));
     }
-    render_views(&dir.join("05_rig.png"), &s, rig.up, rig.front, 600)
+    render_views(&dir.join("05_rig.png"), &s, rig.up, rig.front, PICTURE_SIZE)
 }

@@ -20,6 +20,7 @@
 //! non-finite coordinates, so any input can be drawn without panicking.
 
 use super::font::text_size;
+use super::labels::{place_labels, Placement, Rect};
 use super::raster::{to_px, Canvas, Rgb, WHITE};
 use super::scene::{positions, Scene, LINE_WIDTH, POINT_ALPHA};
 use glam::{DVec3, Vec3};
@@ -38,96 +39,207 @@ const MAX_ASPECT: f64 = 3.0;
 /// Margin around the content, as a fraction of the panel width.
 const MARGIN: f64 = 0.05;
 
+/// The size of every debug picture, width and height in pixels: the same for every
+/// stage and every scan, so pictures can be laid side by side or flipped through.
+pub const PICTURE_SIZE: (u32, u32) = (1200, 1000);
+
 /// Renders `scene` into a PNG at `path` with a front and a side panel (see
 /// the module documentation for the orientation).
 ///
-/// Each panel is `panel_px` pixels wide (kept within 32..=4096); the height
-/// follows the aspect of the content, capped at three times the width.
+/// The picture is `size` (width, height) pixels, each panel half its width (kept
+/// within 32..=4096) and the height left under the title band; the content is
+/// scaled to fit both panels at one scale and centred in them.
 pub fn render_views(
     path: &Path,
     scene: &Scene,
     up: Vec3,
     front: Vec3,
-    panel_px: u32,
+    size: (u32, u32),
 ) -> io::Result<()> {
-    render_canvas(scene, up, front, panel_px).save_png(path)
+    render_canvas(scene, up, front, size).save_png(path)
 }
 
 /// Does the work of [`render_views`] without writing a file.
-pub fn render_canvas(scene: &Scene, up: Vec3, front: Vec3, panel_px: u32) -> Canvas {
-    let layout = Layout::new(scene, up, front, panel_px);
+pub fn render_canvas(scene: &Scene, up: Vec3, front: Vec3, size: (u32, u32)) -> Canvas {
+    let layout = Layout::new(scene, up, front, size);
     let mut canvas = Canvas::new(layout.width(), layout.height(), WHITE);
     let ts = layout.text_scale;
+    for view in [View::Front, View::Side] {
+        draw_panel(&mut canvas, &layout, scene, view);
+    }
+    canvas.text(4.0, 3.0, &scene.title, INK, ts);
+    draw_legend(&mut canvas, &scene.legend, ts);
+    canvas
+}
+
+/// One panel: the scene's cells, points, lines, markers and labels, then its frame, its
+/// name and the corner hints.
+fn draw_panel(canvas: &mut Canvas, layout: &Layout, scene: &Scene, view: View) {
+    let ts = layout.text_scale;
     let tsf = ts as f32;
-    // Labels start right of the largest marker so they do not cover it.
-    let label_gap = scene
+    let (pw, ph) = (i64::from(layout.panel_w), i64::from(layout.panel_h));
+    let (ox, oy) = layout.panel_origin(view);
+    let (ox, oy) = (i64::from(ox), i64::from(oy));
+    canvas.set_clip(ox + 1, oy + 1, pw - 2, ph - 2);
+
+    // A cell at least a pixel wide, and never absurdly large.
+    let cell_px = (f64::from(scene.cell_size) * layout.scale).clamp(1.0, 64.0) as f32;
+    if scene.cell_size.is_finite() && scene.cell_size > 0.0 {
+        let side = cell_px.ceil() as i64;
+        for &(p, colour) in &scene.cells {
+            if let Some([x, y]) = layout.to_pixel(view, p) {
+                let (Some(l), Some(t)) = (to_px(x - 0.5 * cell_px), to_px(y - 0.5 * cell_px))
+                else {
+                    continue;
+                };
+                canvas.fill_rect(l, t, side, side, colour, 1.0);
+            }
+        }
+    }
+    for &(p, colour) in &scene.points {
+        if let Some([x, y]) = layout.to_pixel(view, p) {
+            canvas.dot(x, y, colour, POINT_ALPHA);
+        }
+    }
+    for &(a, b, colour) in &scene.lines {
+        if let (Some(a), Some(b)) = (layout.to_pixel(view, a), layout.to_pixel(view, b)) {
+            canvas.line(a[0], a[1], b[0], b[1], colour, LINE_WIDTH);
+        }
+    }
+    for &(p, colour, radius) in &scene.markers {
+        if let Some([x, y]) = layout.to_pixel(view, p) {
+            canvas.disc(x, y, radius, colour);
+        }
+    }
+
+    let pad = (4 * ts) as f32;
+    let (oxf, oyf, pwf, phf) = (ox as f32, oy as f32, pw as f32, ph as f32);
+    let name_at = [oxf + pad, oyf + pad];
+    let (hint_left, hint_right) = view.hints();
+    let hint_y = oyf + phf - pad - 7.0 * tsf;
+    let right_w = text_size(hint_right, ts).0 as f32;
+    let texts = [
+        (name_at, view.name()),
+        ([oxf + pad, hint_y], hint_left),
+        ([oxf + pwf - pad - right_w, hint_y], hint_right),
+    ];
+    // The panel's own words are obstacles too, so no label hides them.
+    let mut keep_clear: Vec<Rect> = texts
+        .iter()
+        .map(|&([x, y], t)| {
+            let (w, h) = text_size(t, ts);
+            Rect {
+                x: x - 1.0,
+                y: y - 1.0,
+                w: w as f32 + 2.0,
+                h: h as f32 + 2.0,
+            }
+        })
+        .collect();
+    let bounds = Rect {
+        x: (ox + 2) as f32,
+        y: (oy + 2) as f32,
+        w: (pw - 4) as f32,
+        h: (ph - 4) as f32,
+    };
+    draw_labels(canvas, layout, scene, view, bounds, &mut keep_clear);
+
+    canvas.reset_clip();
+    canvas.rect_outline(ox, oy, pw, ph, FRAME);
+    for ([x, y], t) in texts {
+        let colour = if t == view.name() { PANEL_NAME } else { HINT };
+        canvas.text(x, y, t, colour, ts);
+    }
+}
+
+/// The scene's labels in one panel, kept apart by [`place_labels`] and off the markers
+/// and `obstacles`; a label that had to move is tied to its point by a thin line.
+fn draw_labels(
+    canvas: &mut Canvas,
+    layout: &Layout,
+    scene: &Scene,
+    view: View,
+    bounds: Rect,
+    obstacles: &mut Vec<Rect>,
+) {
+    let ts = layout.text_scale;
+    // Labels keep clear of the largest marker so they do not cover it.
+    let marker_r = scene
         .markers
         .iter()
         .map(|m| m.2)
         .filter(|r| r.is_finite())
         .fold(0.0_f32, f32::max)
-        .min(20.0)
-        + 3.0 * tsf;
-    let (pw, ph) = (i64::from(layout.panel_w), i64::from(layout.panel_h));
-
-    for view in [View::Front, View::Side] {
-        let (ox, oy) = layout.panel_origin(view);
-        let (ox, oy) = (i64::from(ox), i64::from(oy));
-        canvas.set_clip(ox + 1, oy + 1, pw - 2, ph - 2);
-
-        for &(p, colour) in &scene.points {
-            if let Some([x, y]) = layout.to_pixel(view, p) {
-                canvas.dot(x, y, colour, POINT_ALPHA);
+        .min(20.0);
+    let gap = marker_r + 3.0 * ts as f32;
+    for &(p, _, radius) in &scene.markers {
+        if let Some(at) = layout.to_pixel(view, p) {
+            if radius.is_finite() && radius > 0.0 {
+                obstacles.push(Rect::around(at, radius.min(20.0)));
             }
         }
-        for &(a, b, colour) in &scene.lines {
-            if let (Some(a), Some(b)) = (layout.to_pixel(view, a), layout.to_pixel(view, b)) {
-                canvas.line(a[0], a[1], b[0], b[1], colour, LINE_WIDTH);
-            }
-        }
-        for &(p, colour, radius) in &scene.markers {
-            if let Some([x, y]) = layout.to_pixel(view, p) {
-                canvas.disc(x, y, radius, colour);
-            }
-        }
-        for (p, text, colour) in &scene.labels {
-            let Some([x, y]) = layout.to_pixel(view, *p) else {
-                continue;
-            };
-            let (w, h) = text_size(text, ts);
-            // Right of the point, or left of it where the panel ends.
-            let mut left = x + label_gap;
-            if left + w as f32 > (ox + pw - 2) as f32 {
-                left = x - label_gap - w as f32;
-            }
-            let top = y - 3.5 * tsf;
-            let (Some(l), Some(t)) = (to_px(left), to_px(top)) else {
-                continue;
-            };
-            canvas.fill_rect(l - 1, t - 1, i64::from(w) + 2, i64::from(h) + 2, WHITE, 0.7);
-            canvas.text(left, top, text, *colour, ts);
-        }
-
-        canvas.reset_clip();
-        canvas.rect_outline(ox, oy, pw, ph, FRAME);
-        let pad = (4 * ts) as f32;
-        let (oxf, oyf, pwf, phf) = (ox as f32, oy as f32, pw as f32, ph as f32);
-        canvas.text(oxf + pad, oyf + pad, view.name(), PANEL_NAME, ts);
-        let (hint_left, hint_right) = view.hints();
-        let hint_y = oyf + phf - pad - 7.0 * tsf;
-        canvas.text(oxf + pad, hint_y, hint_left, HINT, ts);
-        let right_w = text_size(hint_right, ts).0 as f32;
-        canvas.text(oxf + pwf - pad - right_w, hint_y, hint_right, HINT, ts);
     }
+    let anchored: Vec<([f32; 2], &String, Rgb)> = scene
+        .labels
+        .iter()
+        .filter_map(|(p, text, colour)| Some((layout.to_pixel(view, *p)?, text, *colour)))
+        .collect();
+    // Each box holds the text and a one-pixel margin of backing.
+    let wanted: Vec<([f32; 2], [f32; 2])> = anchored
+        .iter()
+        .map(|(at, text, _)| {
+            let (w, h) = text_size(text, ts);
+            (*at, [w as f32 + 2.0, h as f32 + 2.0])
+        })
+        .collect();
+    let placed = place_labels(&wanted, gap, bounds, obstacles);
+    // Leaders first, so the labels' backing lies over where they cross.
+    for ((at, _, colour), spot) in anchored.iter().zip(&placed) {
+        if let Some(Placement { rect, moved: true }) = spot {
+            let [x, y] = rect.nearest(*at);
+            canvas.line(at[0], at[1], x, y, *colour, 1.0);
+        }
+    }
+    for ((_, text, colour), spot) in anchored.iter().zip(&placed) {
+        let Some(Placement { rect, .. }) = spot else {
+            continue;
+        };
+        let (Some(l), Some(t)) = (to_px(rect.x), to_px(rect.y)) else {
+            continue;
+        };
+        canvas.fill_rect(l, t, rect.w as i64, rect.h as i64, WHITE, 0.7);
+        canvas.text(rect.x + 1.0, rect.y + 1.0, text, *colour, ts);
+    }
+}
 
-    canvas.text(4.0, 3.0, &scene.title, INK, ts);
-    canvas
+/// What the colours mean: a swatch and a word per key, right-aligned in the title band.
+pub(super) fn draw_legend(canvas: &mut Canvas, keys: &[(String, Rgb)], ts: u32) {
+    let k = ts as f32;
+    let swatch = 7.0 * k;
+    let widths: Vec<f32> = keys
+        .iter()
+        .map(|(t, _)| swatch + 3.0 * k + text_size(t, ts).0 as f32)
+        .collect();
+    let total: f32 = widths.iter().sum::<f32>() + 10.0 * k * keys.len() as f32;
+    let mut x = canvas.width() as f32 - total;
+    for ((text, colour), w) in keys.iter().zip(&widths) {
+        canvas.fill_rect(
+            x as i64,
+            (3.0 * k) as i64,
+            swatch as i64,
+            swatch as i64,
+            *colour,
+            1.0,
+        );
+        canvas.text(x + swatch + 3.0 * k, 3.0 * k, text, INK, ts);
+        x += w + 10.0 * k;
+    }
 }
 
 /// One of the two panels of [`render_views`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum View {
-    /// Screen-right is the person's right, screen-up is `up`.
+    /// Screen-right is the person's left, screen-up is `up`.
     Front,
     /// Screen-right is `front`, screen-up is `up`.
     Side,
@@ -177,16 +289,21 @@ pub struct Layout {
 
 impl Layout {
     /// Fits the content of `scene` (every finite position in it) into two
-    /// panels of width `panel_px`.
+    /// panels side by side in a picture of `size` (width, height): each panel half
+    /// the width (32..=4096) and as tall as the picture less the title band (at
+    /// least 32, at most three times the panel's width).
     ///
     /// A zero or non-finite `up` falls back to +Y; a `front` that is zero,
     /// non-finite or parallel to `up` falls back to some direction
     /// perpendicular to `up`.
-    pub fn new(scene: &Scene, up: Vec3, front: Vec3, panel_px: u32) -> Self {
+    pub fn new(scene: &Scene, up: Vec3, front: Vec3, size: (u32, u32)) -> Self {
         let (right, up, front) = view_basis(up, front);
-        let panel_w = panel_px.clamp(MIN_PANEL, MAX_PANEL);
+        let panel_w = (size.0 / 2).clamp(MIN_PANEL, MAX_PANEL);
         let text_scale = (panel_w / 400).clamp(1, 4);
-        let width = f64::from(panel_w);
+        let header_h = 12 * text_scale + 2;
+        let max_h = (f64::from(panel_w) * MAX_ASPECT) as u32;
+        let panel_h = size.1.saturating_sub(header_h).clamp(MIN_PANEL, max_h);
+        let (width, height) = (f64::from(panel_w), f64::from(panel_h));
         let margin = (width * MARGIN).round();
 
         let (mut fx, mut sx, mut sy) = (Span::EMPTY, Span::EMPTY, Span::EMPTY);
@@ -200,7 +317,6 @@ impl Layout {
             }
         }
 
-        let max_h = width * MAX_ASPECT;
         let wide = fx.extent().max(sx.extent());
         let tall = sy.extent();
         let mut scale = f64::INFINITY;
@@ -208,13 +324,11 @@ impl Layout {
             scale = scale.min((width - 2.0 * margin).max(1.0) / wide);
         }
         if tall > 0.0 {
-            scale = scale.min((max_h - 2.0 * margin).max(1.0) / tall);
+            scale = scale.min((height - 2.0 * margin).max(1.0) / tall);
         }
         if !(scale.is_finite() && scale > 0.0) {
             scale = 1.0;
         }
-        let min_h = (width / 4.0).max(f64::from(30 * text_scale));
-        let panel_h = (tall * scale + 2.0 * margin).ceil().max(min_h).min(max_h) as u32;
 
         Layout {
             right,
@@ -226,7 +340,7 @@ impl Layout {
             mid_up: sy.mid(),
             panel_w,
             panel_h,
-            header_h: 12 * text_scale + 2,
+            header_h,
             text_scale,
         }
     }
@@ -447,17 +561,32 @@ mod tests {
         let scene = stick_figure();
         let dir = temp_dir("stick")?;
         let path = dir.join("stick.png");
-        render_views(&path, &scene, Vec3::Y, Vec3::Z, 400)?;
+        render_views(&path, &scene, Vec3::Y, Vec3::Z, (800, 900))?;
         assert!(path.exists());
 
-        let layout = Layout::new(&scene, Vec3::Y, Vec3::Z, 400);
+        let layout = Layout::new(&scene, Vec3::Y, Vec3::Z, (800, 900));
         let (info, buf) = decode(&path)?;
         assert_eq!(info.color_type, png::ColorType::Rgb);
         assert_eq!(info.bit_depth, png::BitDepth::Eight);
-        assert_eq!((info.width, info.height), (800, layout.height()));
-        // The figure is 1.72 tall and at most 0.85 wide: the height follows
-        // the content.
-        assert!(layout.height() > 700, "height {}", layout.height());
+        assert_eq!((info.width, info.height), (800, 900));
+        assert_eq!((layout.width(), layout.height()), (800, 900));
+        // The figure is 1.72 tall and 0.85 wide: scaled to fit the 400-wide
+        // panels (less their margins), it spans most of their height.
+        let foot = Vec3::new(0.12, 0.0, 0.0);
+        let span = |v| {
+            layout.to_pixel(v, foot).expect("finite")[1]
+                - layout.to_pixel(v, HEAD).expect("finite")[1]
+        };
+        assert!(
+            span(View::Front) > 700.0,
+            "figure {} px tall",
+            span(View::Front)
+        );
+        assert!(
+            (layout.scale() * 0.85 - 360.0).abs() < 1.0,
+            "scale {}",
+            layout.scale()
+        );
 
         for view in [View::Front, View::Side] {
             // Inside the head disc but clear of the nose marker and the rim.
@@ -475,7 +604,7 @@ mod tests {
         assert!(inked > 500, "title pixels {inked}");
 
         if let Some(example) = std::env::var_os("SLICERIG_DRAW_EXAMPLE") {
-            render_views(Path::new(&example), &scene, Vec3::Y, Vec3::Z, 400)?;
+            render_views(Path::new(&example), &scene, Vec3::Y, Vec3::Z, (800, 900))?;
         }
         std::fs::remove_dir_all(&dir)
     }
@@ -484,7 +613,7 @@ mod tests {
     fn orientation_front_right_is_persons_right_side_right_is_front() {
         let scene = stick_figure();
         // Up and front need not be unit or orthogonal.
-        let layout = Layout::new(&scene, Vec3::Y * 3.0, Vec3::new(0.0, 0.4, 2.0), 300);
+        let layout = Layout::new(&scene, Vec3::Y * 3.0, Vec3::new(0.0, 0.4, 2.0), (600, 500));
         let px = |v, p| layout.to_pixel(v, p).expect("finite");
         let (right, up, front) = layout.axes();
         assert!(right.abs_diff_eq(Vec3::X, 1e-6), "{right}");
@@ -518,6 +647,9 @@ mod tests {
         s.markers.push((Vec3::ZERO, [0, 0, 0], inf));
         s.markers.push((Vec3::ZERO, [0, 0, 0], 1.0e30));
         s.labels.push((Vec3::splat(nan), "nan".into(), [0, 0, 0]));
+        s.cells.push((Vec3::splat(nan), [0, 0, 0]));
+        s.cells.push((Vec3::new(0.0, inf, 0.0), [0, 0, 0]));
+        s.legend.push(("\u{e9}".repeat(500), [0, 0, 0]));
         s.labels
             .push((Vec3::ZERO, "\u{e9}\u{1F600}\n\n".into(), [0, 0, 0]));
         let dir = temp_dir("nan")?;
@@ -527,27 +659,38 @@ mod tests {
             (Vec3::Y, Vec3::Y),
             (Vec3::splat(inf), Vec3::splat(-inf)),
         ];
+        for (i, size) in [nan, inf, -1.0, 0.0, 1.0e30].into_iter().enumerate() {
+            s.cell_size = size;
+            render_views(
+                &dir.join(format!("cell{i}.png")),
+                &s,
+                Vec3::Y,
+                Vec3::Z,
+                (90, 90),
+            )?;
+        }
+        s.cell_size = 0.05;
         for (i, (up, front)) in bad_axes.into_iter().enumerate() {
-            render_views(&dir.join(format!("axes{i}.png")), &s, up, front, 64)?;
+            render_views(&dir.join(format!("axes{i}.png")), &s, up, front, (128, 90))?;
         }
         // Finite but enormous coordinates dominate the fit without
         // overflowing it.
         s.lines
             .push((Vec3::splat(-big), Vec3::splat(big), [0, 0, 0]));
-        render_views(&dir.join("huge.png"), &s, Vec3::Y, Vec3::Z, 0)?;
+        render_views(&dir.join("huge.png"), &s, Vec3::Y, Vec3::Z, (0, 0))?;
         // Empty and single-point scenes.
         render_views(
             &dir.join("empty.png"),
             &Scene::default(),
             Vec3::Y,
             Vec3::Z,
-            1,
+            (1, u32::MAX),
         )?;
         let one = Scene {
             markers: vec![(Vec3::ONE, [200, 0, 0], 4.0)],
             ..Scene::default()
         };
-        render_views(&dir.join("one.png"), &one, Vec3::Y, Vec3::Z, 100)?;
+        render_views(&dir.join("one.png"), &one, Vec3::Y, Vec3::Z, (200, 150))?;
 
         let mut c = Canvas::new(40, 30, WHITE);
         for v in [nan, inf, -inf, big, -big, 1.0e20, -1.0e20, -0.5, 39.999] {
@@ -567,5 +710,39 @@ mod tests {
         c.rect_outline(i64::MIN, i64::MIN, i64::MAX, i64::MAX, [0, 0, 0]);
         assert_eq!(Canvas::new(0, u32::MAX, WHITE).width(), 1);
         std::fs::remove_dir_all(&dir)
+    }
+
+    #[test]
+    fn later_cells_cover_earlier_ones_and_the_legend_is_drawn() {
+        let at = Vec3::new(0.0, 1.0, 0.0);
+        let scene = Scene {
+            cells: vec![(at, [200, 0, 0]), (at, [0, 0, 200])],
+            cell_size: 0.1,
+            // Something to fit the view to around the cells.
+            points: vec![
+                (Vec3::ZERO, [0, 0, 0]),
+                (Vec3::new(1.0, 2.0, 1.0), [0, 0, 0]),
+            ],
+            legend: vec![
+                ("left".into(), [20, 90, 215]),
+                ("right".into(), [215, 45, 25]),
+            ],
+            ..Scene::default()
+        };
+        let c = render_canvas(&scene, Vec3::Y, Vec3::Z, (600, 500));
+        let layout = Layout::new(&scene, Vec3::Y, Vec3::Z, (600, 500));
+        let cell_px = (0.1 * layout.scale()) as u32;
+        assert!(cell_px >= 10, "{cell_px}");
+        for v in [View::Front, View::Side] {
+            let [x, y] = layout.to_pixel(v, at).expect("finite");
+            // The whole square is the later cell's colour, opaque.
+            for (dx, dy) in [(0, 0), (-3, -3), (3, 3), (-3, 3)] {
+                let px = c.pixel((x as i32 + dx) as u32, (y as i32 + dy) as u32);
+                assert_eq!(px, Some([0, 0, 200]), "{v:?} {dx} {dy}");
+            }
+        }
+        // The swatches sit at the top right, in the title band.
+        let swatch = |rgb: Rgb| (400..600).any(|x| (0..14).any(|y| c.pixel(x, y) == Some(rgb)));
+        assert!(swatch([20, 90, 215]) && swatch([215, 45, 25]));
     }
 }
