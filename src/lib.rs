@@ -11,7 +11,6 @@ pub mod batch;
 pub mod bvh;
 pub mod contact;
 pub mod debug;
-pub mod draw;
 pub mod error;
 pub mod export;
 pub mod geometry;
