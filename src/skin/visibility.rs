@@ -1,0 +1,176 @@
+//! Which bone each point belongs to: the nearest bone it sees through the body's voxel
+//! solid (and faces away from), then the tilted planes between a limb's root and its
+//! parent. In: the geometry and the [`Bones`]; out: a [`Near`] per point.
+
+use super::bones::{Bones, MAX_JOINTS};
+use super::{bounds, positive};
+use crate::geometry::Geometry;
+use crate::voxel::{self, Grid};
+use glam::Vec3;
+
+/// Nearest bones tried for visibility before falling back to the nearest one.
+const VISIBILITY_TRIES: usize = 6;
+/// A bone is only taken by a mesh vertex that faces away from it: the angle between the
+/// vertex normal and the direction from the bone has a cosine of at least this. Where an
+/// arm lies against the chest, the chest's vertices face away from the chest bones,
+/// not from the arm.
+const FACING: f32 = 0.85;
+
+/// The body as a voxel solid, for visibility.
+pub(super) struct Solid {
+    grid: Grid,
+    inside: Vec<bool>,
+}
+
+/// Largest visibility grid, in cells.
+const MAX_CELLS: usize = 8_000_000;
+
+impl Solid {
+    pub(super) fn new(g: &Geometry, height: f32) -> Solid {
+        let (lo, hi) = bounds(&g.positions);
+        let extent = (hi - lo).max_element();
+        let mut cell = height / 150.0;
+        if !(cell.is_finite() && cell > 0.0) || cell < extent / 600.0 {
+            cell = extent / 150.0;
+        }
+        if !(cell.is_finite() && cell > 0.0) {
+            cell = 1.0;
+        }
+        let make_grid = |cell: &mut f32| loop {
+            let grid = Grid::covering(lo, hi, *cell);
+            if grid.len() <= MAX_CELLS {
+                return grid;
+            }
+            *cell *= 1.25;
+        };
+        let mut grid = make_grid(&mut cell);
+        let mut surface = voxel::occupancy(&grid, &g.positions);
+        if g.is_mesh() {
+            rasterize(&grid, g, &mut surface);
+        } else {
+            // A cloud fills its surface cells only if it is dense enough for them: a few
+            // points a cell. Coarser cells otherwise.
+            for _ in 0..4 {
+                let occupied = surface.iter().filter(|&&s| s).count().max(1);
+                if g.positions.len() as f32 / occupied as f32 >= 3.0 {
+                    break;
+                }
+                cell *= 1.4;
+                grid = make_grid(&mut cell);
+                surface = voxel::occupancy(&grid, &g.positions);
+            }
+        }
+        let inside = voxel::solid_fill(&grid, &surface, 5);
+        Solid { grid, inside }
+    }
+
+    fn contains(&self, p: Vec3) -> bool {
+        self.grid
+            .cell_of(p)
+            .is_some_and(|c| self.inside[self.grid.index(c)])
+    }
+
+    /// Whether the segment a–b stays in the body (its ends are not tested).
+    fn sees(&self, a: Vec3, b: Vec3) -> bool {
+        let len = (b - a).length();
+        let n = ((len / self.grid.size).ceil() as usize).clamp(2, 64);
+        (1..n).all(|k| self.contains(a.lerp(b, k as f32 / n as f32)))
+    }
+}
+
+/// Marks the cells that a mesh's large triangles pass through (small ones are covered by
+/// their vertices).
+fn rasterize(grid: &Grid, g: &Geometry, surface: &mut [bool]) {
+    let n = g.positions.len();
+    for t in &g.triangles {
+        if t.iter().any(|&i| i as usize >= n) {
+            continue;
+        }
+        let [a, b, c] = t.map(|i| g.positions[i as usize]);
+        let longest = (b - a).length().max((c - b).length()).max((a - c).length());
+        if !positive(longest - 0.7 * grid.size) {
+            continue;
+        }
+        let steps = ((longest / (0.5 * grid.size)).ceil() as usize).clamp(1, 256);
+        for i in 0..=steps {
+            for j in 0..=steps - i {
+                let (u, v) = (i as f32 / steps as f32, j as f32 / steps as f32);
+                if let Some(cell) = grid.cell_of(a + (b - a) * u + (c - a) * v) {
+                    surface[grid.index(cell)] = true;
+                }
+            }
+        }
+    }
+}
+
+/// A point's nearest visible bone.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Near {
+    pub(super) bone: u16,
+    pub(super) dist: f32,
+    pub(super) visible: bool,
+}
+
+/// The bone whose territory a point at `p` (with outward `normal`, or zero when
+/// unknown) belongs to: the nearest one that it sees and faces away from (or failing
+/// that, sees), then the tilted planes between limb roots and their parents.
+pub(super) fn nearest_visible(p: Vec3, normal: Vec3, bones: &Bones, solid: &Solid) -> Near {
+    let mut near = nearest_visible_bone(p, normal, bones, solid);
+    for cut in &bones.cuts {
+        if near.bone == cut.proximal || near.bone == cut.distal {
+            let bone = if (p - cut.point).dot(cut.normal) > 0.0 {
+                cut.distal
+            } else {
+                cut.proximal
+            };
+            if bone != near.bone {
+                near.bone = bone;
+                near.dist = bones.shapes[bone as usize].closest(p).0;
+            }
+        }
+    }
+    near
+}
+
+fn nearest_visible_bone(p: Vec3, normal: Vec3, bones: &Bones, solid: &Solid) -> Near {
+    let m = bones.len();
+    let mut order = [(f32::INFINITY, 0u16, Vec3::ZERO); MAX_JOINTS];
+    for (j, shape) in bones.shapes.iter().enumerate() {
+        let (d, q) = shape.closest(p);
+        order[j] = (if d.is_nan() { f32::INFINITY } else { d }, j as u16, q);
+    }
+    let order = &mut order[..m];
+    order.sort_unstable_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
+    let faces = |q: Vec3| normal == Vec3::ZERO || (p - q).dot(normal) >= FACING * (p - q).length();
+    let first = order
+        .iter()
+        .take(VISIBILITY_TRIES)
+        .find(|&&(_, _, q)| faces(q) && solid.sees(p, q))
+        .or_else(|| {
+            order
+                .iter()
+                .take(VISIBILITY_TRIES)
+                .find(|&&(_, _, q)| solid.sees(p, q))
+        });
+    if let Some(&(d, j, _)) = first {
+        // Fingers, toes and ears are thinner than the voxels: an extremity's bone that
+        // is nearest still wins over a visible bone of its own chain.
+        let (d0, j0, _) = order[0];
+        let (d, j) = if bones.thin[j0 as usize] && bones.part[j0 as usize] == bones.part[j as usize]
+        {
+            (d0, j0)
+        } else {
+            (d, j)
+        };
+        return Near {
+            bone: j,
+            dist: d,
+            visible: true,
+        };
+    }
+    Near {
+        bone: order[0].1,
+        dist: order[0].0,
+        visible: false,
+    }
+}
