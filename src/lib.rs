@@ -8,7 +8,6 @@
 //! peeling, [`contact`] cuts); [`debug`] draws each stage.
 
 pub mod batch;
-pub mod bvh;
 pub mod check;
 pub mod contact;
 pub mod debug;

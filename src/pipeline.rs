@@ -438,16 +438,16 @@ pub fn rig_json(out: &RigOutput, opts: &RigOptions) -> serde_json::Value {
 pub fn write_rig_bvh(out: &RigOutput, dest: &Path, opts: &RigOptions, force: bool) -> Result<()> {
     let (r, scale, origin, offset) = output_transform(out, opts.frame);
     let map = |p: Vec3| r * (p - origin) * scale + offset;
-    let joints: Vec<crate::bvh::BvhJoint> = out
+    let joints: Vec<export::bvh::BvhJoint> = out
         .rig
         .joints
         .iter()
-        .map(|j| crate::bvh::BvhJoint {
+        .map(|j| export::bvh::BvhJoint {
             name: opts.naming.name(j.bone),
             parent: j.parent,
             head: map(j.position),
             tail: map(j.tail),
         })
         .collect();
-    export::write_atomic(dest, crate::bvh::to_bvh(&joints).as_bytes(), force)
+    export::write_atomic(dest, export::bvh::to_bvh(&joints).as_bytes(), force)
 }
