@@ -495,7 +495,9 @@ fn limb_shape(a: Vec3, b: Vec3, c: Vec3) -> (f32, f32) {
 /// "hand" placed at the elbow (29–59° on such rigs here). Right rigs measure 89° or
 /// more on every set here, hands on the head included (their upper arms do not
 /// hang); a person holding a phone to the ear would be refused with this check's
-/// name. A thigh is about as long as the shin (0.73–1.29 on right rigs); a knee placed
+/// name. An upper arm is about as long as its forearm (0.57–1.43× on right rigs here); an
+/// elbow slid down the forearm or up into the shoulder makes one twice the other. A
+/// thigh is about as long as the shin (0.73–1.29 on right rigs); a knee placed
 /// down the shin makes it 1.45–2.1.
 fn bend_checks(rig: &Rig) -> Vec<Check> {
     let (h, pos) = height_and_pos(rig);
@@ -518,7 +520,24 @@ fn bend_checks(rig: &Rig) -> Vec<Check> {
     .map(|leg| shape(leg).1)
     .into_iter()
     .fold(0.0f32, f32::max);
+    // The upper arm over the forearm, the one furthest from 1 (as a factor either way).
+    let arm_ratio = [
+        [Bone::LeftUpperArm, Bone::LeftLowerArm, Bone::LeftHand],
+        [Bone::RightUpperArm, Bone::RightLowerArm, Bone::RightHand],
+    ]
+    .map(|arm| shape(arm).1)
+    .into_iter()
+    .max_by(|a, b| a.ln().abs().total_cmp(&b.ln().abs()))
+    .unwrap_or(1.0);
+    let arm_factor = arm_ratio.ln().abs().exp();
     vec![
+        at_most(
+            "upper_arms_as_long_as_forearms",
+            arm_factor,
+            2.0,
+            1.65,
+            format!("an upper arm {arm_ratio:.2}× its forearm"),
+        ),
         at_least(
             "forearms_not_folded_on_hanging_arms",
             fold,
@@ -660,7 +679,7 @@ mod tests {
     }
 
     #[test]
-    fn a_forearm_folded_on_a_hanging_arm_and_a_knee_down_the_shin_fail() {
+    fn a_folded_forearm_a_slid_elbow_and_a_knee_down_the_shin_fail() {
         let (_, _, _, rig) = stick_body();
         let bends = |r: &Rig| {
             bend_checks(r)
@@ -693,6 +712,13 @@ mod tests {
         let (ph, pf) = (rig.joints[hip].position, rig.joints[f].position);
         low_knee.joints[k].position = ph.lerp(pf, 0.7);
         assert_eq!(bends(&low_knee), ["thighs_as_long_as_shins"]);
+        // An elbow slid a quarter of the way down from the shoulder, then three quarters.
+        let (ps, ph) = (rig.joints[s].position, rig.joints[hd].position);
+        for t in [0.25, 0.75] {
+            let mut slid = rig.clone();
+            slid.joints[e].position = ps.lerp(ph, t);
+            assert_eq!(bends(&slid), ["upper_arms_as_long_as_forearms"], "{t}");
+        }
     }
 
     #[test]

@@ -34,8 +34,8 @@ mod proportion {
     /// the torso's geometric centre line.
     pub const SPINE_BACK: f32 = 0.011;
     /// The shoulder joint beside and below the base of the neck.
-    pub const SHOULDER_OUT: f32 = 0.102;
-    pub const SHOULDER_DOWN: f32 = 0.056;
+    pub const SHOULDER_OUT: f32 = 0.107;
+    pub const SHOULDER_DOWN: f32 = 0.050;
 }
 
 /// Leg chain length (pelvis junction to toe tip, along the skeleton) over standing
@@ -225,9 +225,12 @@ fn read_limb(pl: &Polyline, spec: &LimbSpec, h: f32) -> Limb {
     } else {
         (s_mid_nominal, 0.5)
     };
+    // A moderately bent arm: the elbow where the forearm's and upper arm's axes meet.
+    let corner = (!spec.corner).then(|| elbow_corner(pl, s_end, h)).flatten();
+    let (s_mid, conf) = corner.map_or((s_mid, conf), |(s, _)| (s, 0.9));
     // The root joint (shoulder, hip) on the upper segment's axis, extended from the
     // middle joint by its length: the chain itself bends into the torso there.
-    let mid = pl.at(s_mid);
+    let mid = corner.map_or_else(|| pl.at(s_mid), |(_, p)| p);
     let axis = (pl.at(s_mid + 0.6 * upper * h) - mid).normalize_or(Vec3::ZERO);
     let root = if axis == Vec3::ZERO {
         pl.at(s_mid + upper * h)
@@ -246,6 +249,51 @@ fn read_limb(pl: &Polyline, spec: &LimbSpec, h: f32) -> Limb {
         tip: pl.at(0.0),
         mid_conf: conf,
     }
+}
+
+/// The elbow where the forearm's axis and the upper arm's meet, for an arm bent by
+/// 20–52°: the point of strongest bend on a rounded centre line lies wherever the
+/// search window puts it, while the two straight segments either side of the joint
+/// fix it. Each axis is the line fitted to the chain 3–10 % (forearm) and 18–25 %
+/// (upper arm) of the height up from the wrist at `s_end`, clear of the joint's own
+/// rounding, with a nominal forearm of 14 %. Taken only where the axes nearly meet
+/// (within 1 % of the height), the meeting point lies within 1.5 % of the chain and at
+/// least 80 % of a nominal forearm up from the wrist; returns the arc length of the
+/// chain point nearest it and the point. A straighter arm leaves the axes' meeting
+/// ill-defined, a more bent one is found by its bend, and an upper window that runs
+/// into the shoulder (a raised or forward arm) gives a sharper angle and is left out.
+fn elbow_corner(pl: &Polyline, s_end: f32, h: f32) -> Option<(f32, Vec3)> {
+    let axis = |lo: f32, hi: f32| {
+        if s_end + hi * h > pl.length() {
+            return None;
+        }
+        let pts: Vec<Vec3> = (0..=8)
+            .map(|k| pl.at(s_end + (lo + (hi - lo) * k as f32 / 8.0) * h))
+            .collect();
+        let fit = crate::normalize::pca(&pts);
+        let u = fit.axes[0];
+        (u.is_finite() && fit.eigenvalues[0] > 0.0).then_some((fit.mean, u))
+    };
+    let (c1, u1) = axis(0.03, 0.10)?;
+    let (c2, u2) = axis(0.18, 0.25)?;
+    let angle = u1.dot(u2).abs().min(1.0).acos().to_degrees();
+    if !(20.0..=52.0).contains(&angle) {
+        return None;
+    }
+    // The closest points of the two lines, and the gap between them.
+    let w = c1 - c2;
+    let (b, d, e) = (u1.dot(u2), u1.dot(w), u2.dot(w));
+    let den = 1.0 - b * b;
+    let (t1, t2) = ((b * e - d) / den, (e - b * d) / den);
+    let (p1, p2) = (c1 + u1 * t1, c2 + u2 * t2);
+    if (p1 - p2).length() > 0.01 * h {
+        return None;
+    }
+    let corner = (p1 + p2) * 0.5;
+    let s = pl.arc_at_nearest_point(corner)?;
+    let on_chain = pl.at(s);
+    ((on_chain - corner).length() <= 0.015 * h && s - s_end >= 0.8 * proportion::FOREARM * h)
+        .then_some((s, corner))
 }
 
 /// The hip joints: front-to-back at the spine's depth (the torso line nearest, moved
@@ -406,7 +454,10 @@ fn on_lower_axis(pl: &Polyline, s_end: f32, h: f32) -> Vec3 {
 fn symmetric_hips(l: &mut Vec3, r: &mut Vec3, left: Vec3, neck: Vec3, h: f32) {
     const HIP_TILT: f32 = 0.02;
     let mid = (*l + *r).dot(left) * 0.5;
-    let half = (0.5 * (*l - *r).dot(left)).clamp(0.045 * h, 0.07 * h);
+    // The thigh's axis traced up lands medial of the femoral head (the femur runs obliquely
+    // inside the thigh, its head set out on the femoral neck).
+    const FEMORAL_NECK: f32 = 0.006;
+    let half = (0.5 * (*l - *r).dot(left) + FEMORAL_NECK * h).clamp(0.045 * h, 0.07 * h);
     *l += left * (mid + half - l.dot(left));
     *r += left * (mid - half - r.dot(left));
     let to_neck = neck - (*l + *r) * 0.5;
@@ -463,8 +514,10 @@ mod tests {
         symmetric_hips(&mut l, &mut r, Vec3::X, neck, h);
         assert!((l.y - r.y).abs() <= 0.02 * h + 1e-3, "{l} {r}");
         assert!(((l.y + r.y) * 0.5 - 0.955).abs() < 1e-5, "{l} {r}");
+        // Set out by the femoral neck on either side.
+        let half = 0.09 + 0.006 * h;
         assert!(
-            (l.x - 0.09).abs() < 1e-5 && (r.x + 0.09).abs() < 1e-5,
+            (l.x - half).abs() < 1e-5 && (r.x + half).abs() < 1e-5,
             "{l} {r}"
         );
         assert!(

@@ -38,6 +38,19 @@ impl Polyline {
             })
             .map(|(_, &s)| s)
     }
+    /// The arc length of the polyline's point nearest `p`, on any segment (none when it
+    /// has fewer than two points).
+    pub(crate) fn arc_at_nearest_point(&self, p: Vec3) -> Option<f32> {
+        self.pts
+            .windows(2)
+            .zip(&self.cum)
+            .map(|(w, &s0)| {
+                let q = crate::geometry::closest_on_segment(p, w[0], w[1]);
+                ((q - p).length_squared(), s0 + (q - w[0]).length())
+            })
+            .min_by(|a, b| a.0.total_cmp(&b.0))
+            .map(|(_, s)| s)
+    }
     /// The point at arc length `s` (clamped; extrapolated linearly past the ends).
     pub(crate) fn at(&self, s: f32) -> Vec3 {
         let n = self.pts.len();
