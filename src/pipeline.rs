@@ -227,6 +227,7 @@ fn assemble(
         0.01 * stature,
     );
     humanoid::ankles_above_the_heels(&mut rig, pts);
+    humanoid::knees_mid_depth(&mut rig, pts);
     let evidence = check::Evidence {
         skeleton: &sk.skeleton,
         body,

@@ -1,5 +1,6 @@
 //! Joints fitted to the body after the rig is built: ankles set above the heels the
-//! scan shows, elbows and knees outside the body brought back in.
+//! scan shows, knees at their depth between the kneecap and the back of the knee,
+//! elbows and knees outside the body brought back in.
 
 use super::joints::{Bone, Rig};
 use crate::graph::CurveSkeleton;
@@ -56,6 +57,75 @@ pub fn ankles_above_the_heels(rig: &mut Rig, points: &[Vec3]) {
             }
         }
     }
+}
+
+/// The knee joint front to back: between the femoral condyles, at 47 % of the knee's
+/// depth from the front (the kneecap) to the back — the median over the rest bodies
+/// here, MakeHuman's and five artists' alike (40–54 % on each) — while the skeleton's
+/// line through the knee runs behind that, pulled back by the calf and the hamstrings
+/// (53–60 % on the same bodies). The depth is measured on `points` (the scan's own)
+/// along the body's front, square to the leg: the first surface met each way along a
+/// line through the knee (the points within 1 % of the height of it, the nearest 2 %
+/// layer each way). Left where it is when either side has fewer than three points, the
+/// depth is outside 3–16 % of the height, the leg points along the front, or the move
+/// would exceed 2.5 % of the height.
+pub fn knees_mid_depth(rig: &mut Rig, points: &[Vec3]) {
+    const FROM_FRONT: f32 = 0.47;
+    let h = rig.height.max(f32::MIN_POSITIVE);
+    for [hip, knee, foot] in [
+        [Bone::LeftUpperLeg, Bone::LeftLowerLeg, Bone::LeftFoot],
+        [Bone::RightUpperLeg, Bone::RightLowerLeg, Bone::RightFoot],
+    ] {
+        let (Some(ih), Some(ik), Some(ia)) = (rig.index(hip), rig.index(knee), rig.index(foot))
+        else {
+            continue;
+        };
+        let k = rig.joints[ik].position;
+        let axis = ((k - rig.joints[ih].position).normalize_or_zero()
+            + (rig.joints[ia].position - k).normalize_or_zero())
+        .normalize_or_zero();
+        let across = rig.front - axis * rig.front.dot(axis);
+        if axis == Vec3::ZERO || across.length() < 0.5 {
+            continue;
+        }
+        let dir = across.normalize();
+        let (Some(front), Some(back)) = (
+            first_surface(points, k, dir, h),
+            first_surface(points, k, -dir, h),
+        ) else {
+            continue;
+        };
+        let depth = front + back;
+        let shift = front - FROM_FRONT * depth;
+        if !(0.03 * h..=0.16 * h).contains(&depth) || shift.abs() > 0.025 * h {
+            continue;
+        }
+        let moved = k + dir * shift;
+        rig.joints[ik].position = moved;
+        rig.joints[ih].tail = moved;
+    }
+}
+
+/// How far along `dir` from `from` the surface first lies: the median distance of the
+/// points within 1 % of `h` of the ray and no more than 2 % of `h` beyond the nearest
+/// of them (none with fewer than three, or none within 12 % of `h`).
+fn first_surface(points: &[Vec3], from: Vec3, dir: Vec3, h: f32) -> Option<f32> {
+    let (reach, r2) = (0.12 * h, (0.01 * h) * (0.01 * h));
+    let mut along: Vec<f32> = points
+        .iter()
+        .filter_map(|p| {
+            let d = *p - from;
+            let t = d.dot(dir);
+            (t > 0.0 && t < reach && (d - dir * t).length_squared() < r2).then_some(t)
+        })
+        .collect();
+    along.sort_by(f32::total_cmp);
+    let first = *along.first()?;
+    let layer: Vec<f32> = along
+        .into_iter()
+        .take_while(|&t| t <= first + 0.02 * h)
+        .collect();
+    (layer.len() >= 3).then(|| layer[layer.len() / 2])
 }
 
 /// Elbows and knees outside the body (an IK fallback bent the wrong way or too far, a
@@ -164,5 +234,37 @@ mod tests {
         let mut rig2 = build_rig(&sk, Vec3::Y, Vec3::Z, 1.8);
         ankles_above_the_heels(&mut rig2, &heel[..2]);
         assert_eq!(at(&rig2, Bone::LeftFoot), before);
+    }
+
+    #[test]
+    fn the_knee_moves_to_its_depth_between_kneecap_and_back() {
+        let sk = stick_skeleton(&[
+            Vec3::new(0.0, 1.5, 0.0),
+            Vec3::new(0.18, 1.42, 0.0),
+            Vec3::new(0.24, 1.12, 0.0),
+            Vec3::new(0.27, 0.85, 0.02),
+        ]);
+        let mut rig = build_rig(&sk, Vec3::Y, Vec3::Z, 1.8);
+        let i = rig.index(Bone::LeftLowerLeg).unwrap_or(0);
+        let knee = rig.joints[i].position;
+        // Surface patches 6 cm in front of the knee and 3 cm behind it (the legs here
+        // run straight down, so the front is +z), and a hand on the knee 4 cm further on.
+        let patch = |z: f32| {
+            (0..25)
+                .map(move |k| knee + Vec3::new(0.003 * (k % 5) as f32, 0.003 * (k / 5) as f32, z))
+        };
+        let points: Vec<Vec3> = patch(0.06).chain(patch(-0.03)).chain(patch(0.10)).collect();
+        knees_mid_depth(&mut rig, &points);
+        let moved = rig.joints[i].position;
+        let expect = knee.z + 0.06 - 0.47 * 0.09;
+        assert!((moved.z - expect).abs() < 1e-3, "{moved} vs z {expect}");
+        // Square to the leg, which runs nearly straight down.
+        assert!((moved.x - knee.x).abs() < 2e-3 && (moved.y - knee.y).abs() < 2e-3);
+        let thigh = rig.index(Bone::LeftUpperLeg).unwrap_or(0);
+        assert_eq!(rig.joints[thigh].tail, moved);
+        // With no back of the knee in the points the knee stays.
+        let mut rig2 = build_rig(&sk, Vec3::Y, Vec3::Z, 1.8);
+        knees_mid_depth(&mut rig2, &patch(0.06).collect::<Vec<_>>());
+        assert_eq!(rig2.joints[i].position, knee);
     }
 }

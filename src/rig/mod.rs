@@ -17,7 +17,7 @@ pub(crate) mod polyline;
 #[cfg(test)]
 pub(crate) mod stick;
 
-pub use body_fit::{ankles_above_the_heels, settle_middle_joints};
+pub use body_fit::{ankles_above_the_heels, knees_mid_depth, settle_middle_joints};
 pub use humanoid::{build_rig, rig_up, stature};
 pub use joints::{link_parents, Bone, Joint, Naming, Rig};
 pub(crate) use polyline::Polyline;
