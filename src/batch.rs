@@ -3,6 +3,8 @@
 //! confidences), the JSON-lines report and the summary table.
 //!
 //! A file that cannot be rigged never stops the others: its record carries the error.
+//! A file of a folder or a glob that is not a scan by its extension is not read: it
+//! gets a record of its own, status `skipped`, with the reason.
 //! Progress is the caller's business — [`run`] calls back once per finished file.
 
 use crate::error::{Error, Result};
@@ -63,27 +65,46 @@ fn is_hidden(name: &str) -> bool {
     name.starts_with('.')
 }
 
-/// The sorted scan files of `dir` whose names satisfy `keep` (hidden files skipped).
-fn scan_files(dir: &Path, keep: impl Fn(&str) -> bool) -> Result<Vec<PathBuf>> {
+/// Why a file of a folder or a glob is not rigged: a folder (not searched), or an
+/// extension that names no format slicerig reads.
+pub fn skip_reason(path: &Path) -> String {
+    if path.is_dir() {
+        return "a folder: batch does not look into subfolders (name it to rig its scans)".into();
+    }
+    let ext = match path.extension() {
+        Some(e) => format!(".{}", e.to_string_lossy()),
+        None => "none".into(),
+    };
+    format!(
+        "not a scan file by its extension ({ext}): slicerig reads {}",
+        SCAN_EXTENSIONS.join(", ")
+    )
+}
+
+/// The sorted entries of `dir` whose names satisfy `keep` (hidden ones left out): the
+/// scan files, and the others (files of other types, folders).
+fn scan_files(dir: &Path, keep: impl Fn(&str) -> bool) -> Result<(Vec<PathBuf>, Vec<PathBuf>)> {
     let entries =
         fs::read_dir(dir).map_err(|e| Error::bad_input(dir, format!("cannot list: {e}")))?;
-    let mut found: Vec<PathBuf> = entries
+    let mut files: Vec<PathBuf> = entries
         .filter_map(|e| e.ok())
         .filter(|e| {
             let name = e.file_name();
             let name = name.to_string_lossy();
-            keep(&name) && e.path().is_file() && is_scan(&e.path())
+            keep(&name) && (e.path().is_file() || e.path().is_dir())
         })
         .map(|e| e.path())
         .collect();
-    found.sort();
-    Ok(found)
+    files.sort();
+    Ok(files.into_iter().partition(|f| f.is_file() && is_scan(f)))
 }
 
-/// What the command line named: the files in order, and one note per argument that
-/// named nothing (a folder without scans, a glob matching none).
+/// What the command line named: the files in order, the files of its folders and globs
+/// that are not scans (with the reason), and one note per argument that named nothing
+/// (a folder without scans, a glob matching none).
 pub struct Inputs {
     pub files: Vec<PathBuf>,
+    pub skipped: Vec<(PathBuf, String)>,
     pub notes: Vec<String>,
 }
 
@@ -93,6 +114,7 @@ pub struct Inputs {
 /// is reported like any other bad input). Files named twice are kept once.
 pub fn collect_inputs(args: &[PathBuf]) -> Result<Inputs> {
     let mut files: Vec<PathBuf> = Vec::new();
+    let mut skipped = Vec::new();
     let mut notes = Vec::new();
     let mut seen = std::collections::HashSet::new();
     for arg in args {
@@ -100,7 +122,7 @@ pub fn collect_inputs(args: &[PathBuf]) -> Result<Inputs> {
             .file_name()
             .map(|n| n.to_string_lossy().to_string())
             .unwrap_or_default();
-        let found = if arg.is_dir() {
+        let (found, others) = if arg.is_dir() {
             scan_files(arg, |n| !is_hidden(n))?
         } else if has_wildcard(&name) {
             let dir = match arg.parent() {
@@ -119,7 +141,7 @@ pub fn collect_inputs(args: &[PathBuf]) -> Result<Inputs> {
             let dotted = is_hidden(&name);
             scan_files(dir, |n| (dotted || !is_hidden(n)) && glob_match(&name, n))?
         } else {
-            vec![arg.clone()]
+            (vec![arg.clone()], Vec::new())
         };
         if found.is_empty() {
             notes.push(format!(
@@ -134,8 +156,19 @@ pub fn collect_inputs(args: &[PathBuf]) -> Result<Inputs> {
                 files.push(f);
             }
         }
+        for f in others {
+            let key = f.canonicalize().unwrap_or_else(|_| f.clone());
+            if seen.insert(key) {
+                let why = skip_reason(&f);
+                skipped.push((f, why));
+            }
+        }
     }
-    Ok(Inputs { files, notes })
+    Ok(Inputs {
+        files,
+        skipped,
+        notes,
+    })
 }
 
 /// `OUTDIR/<stem>.glb`.
@@ -148,8 +181,8 @@ pub fn output_for(input: &Path, out_dir: &Path) -> PathBuf {
     out_dir.join(name)
 }
 
-/// Refuses to write over the input, or over an existing file without `force`.
-pub fn check_output(input: &Path, output: &Path, force: bool) -> Result<()> {
+/// Refuses to write over the input.
+pub fn check_not_input(input: &Path, output: &Path) -> Result<()> {
     if let (Ok(a), Ok(b)) = (input.canonicalize(), output.canonicalize()) {
         if a == b {
             return Err(Error::output(
@@ -158,6 +191,12 @@ pub fn check_output(input: &Path, output: &Path, force: bool) -> Result<()> {
             ));
         }
     }
+    Ok(())
+}
+
+/// Refuses to write over the input, or over an existing file without `force`.
+pub fn check_output(input: &Path, output: &Path, force: bool) -> Result<()> {
+    check_not_input(input, output)?;
     if fs::symlink_metadata(output).is_ok() && !force {
         return Err(Error::output(
             output,
@@ -205,14 +244,42 @@ pub struct Record {
     pub confidence: Option<f32>,
     /// The self-checks the written rig failed (only with `--allow-doubtful`).
     pub failed_checks: Vec<String>,
+    /// Why the file was not read (not a scan by its extension).
+    pub skipped: Option<String>,
 }
 
 impl Record {
-    pub fn ok(&self) -> bool {
-        self.error.is_none()
+    /// A record with nothing done yet.
+    fn new(input: &Path) -> Self {
+        Record {
+            input: input.to_path_buf(),
+            output: None,
+            error: None,
+            seconds: 0.0,
+            timings: Vec::new(),
+            front_confidence: None,
+            joint_confidence: Vec::new(),
+            confidence: None,
+            failed_checks: Vec::new(),
+            skipped: None,
+        }
     }
-    /// "ok", "doubtful" (written with failed self-checks) or "error".
+    /// The record of a file left out, and why.
+    pub fn skipped(input: &Path, why: &str) -> Self {
+        Record {
+            skipped: Some(why.to_string()),
+            ..Record::new(input)
+        }
+    }
+    /// Rigged (and written).
+    pub fn ok(&self) -> bool {
+        self.error.is_none() && self.skipped.is_none()
+    }
+    /// "ok", "doubtful" (written with failed self-checks), "error" or "skipped".
     pub fn status(&self) -> &'static str {
+        if self.skipped.is_some() {
+            return "skipped";
+        }
         match (self.ok(), self.failed_checks.is_empty()) {
             (false, _) => "error",
             (true, false) => "doubtful",
@@ -230,7 +297,8 @@ impl Record {
             e => e.to_string(),
         })
     }
-    /// One line of the report (seconds to the microsecond, confidences to 1e-4).
+    /// One line of the report (seconds to the microsecond, confidences to 1e-4); a
+    /// skipped file's line adds its `reason`.
     pub fn to_json(&self) -> serde_json::Value {
         let round = |x: f64, scale: f64| (x * scale).round() / scale;
         let timings: Vec<serde_json::Value> = self
@@ -243,7 +311,7 @@ impl Record {
             .iter()
             .map(|(n, c)| (n.clone(), serde_json::json!(round(*c as f64, 1e4))))
             .collect();
-        serde_json::json!({
+        let mut line = serde_json::json!({
             "input": self.input.display().to_string(),
             "output": self.output.as_ref().map(|o| o.display().to_string()),
             "status": self.status(),
@@ -255,7 +323,11 @@ impl Record {
             "timings": timings,
             "front_confidence": self.front_confidence.map(|c| round(c as f64, 1e4)),
             "joint_confidence": if self.ok() { serde_json::Value::Object(joints) } else { serde_json::Value::Null },
-        })
+        });
+        if let Some(why) = &self.skipped {
+            line["reason"] = why.clone().into();
+        }
+        line
     }
 }
 
@@ -282,17 +354,7 @@ fn panic_message(p: &(dyn std::any::Any + Send)) -> String {
 /// internal error of this input.
 pub fn rig_one(input: &Path, output: &Path, opts: &BatchOptions) -> Record {
     let start = Instant::now();
-    let mut rec = Record {
-        input: input.to_path_buf(),
-        output: None,
-        error: None,
-        seconds: 0.0,
-        timings: Vec::new(),
-        front_confidence: None,
-        joint_confidence: Vec::new(),
-        confidence: None,
-        failed_checks: Vec::new(),
-    };
+    let mut rec = Record::new(input);
     let work = || -> Result<()> {
         check_output(input, output, opts.force)?;
         let t = Instant::now();
@@ -385,8 +447,6 @@ pub fn run(
             .map(|(input, (output, clash))| {
                 let rec = match clash {
                     Some(first) => Record {
-                        input: input.clone(),
-                        output: None,
                         error: Some(Error::output(
                             output,
                             format!(
@@ -394,12 +454,7 @@ pub fn run(
                                 inputs[*first].display()
                             ),
                         )),
-                        seconds: 0.0,
-                        timings: Vec::new(),
-                        front_confidence: None,
-                        joint_confidence: Vec::new(),
-                        confidence: None,
-                        failed_checks: Vec::new(),
+                        ..Record::new(input)
                     },
                     None => rig_one(input, output, opts),
                 };
@@ -434,7 +489,8 @@ pub fn exit_code(records: &[Record]) -> i32 {
     }
 }
 
-/// The summary table: input, status, seconds, error; then a line of totals.
+/// The summary table: input, status, seconds, error (or why a file was skipped); then
+/// a line of totals.
 pub fn summary_table(records: &[Record]) -> String {
     let rows: Vec<[String; 4]> = records
         .iter()
@@ -444,6 +500,7 @@ pub fn summary_table(records: &[Record]) -> String {
                 r.status().to_string(),
                 format!("{:.2}", r.seconds),
                 r.short_error()
+                    .or_else(|| r.skipped.clone())
                     .unwrap_or_else(|| r.failed_checks.join(", ")),
             ]
         })
@@ -466,16 +523,22 @@ pub fn summary_table(records: &[Record]) -> String {
     let ok = records.iter().filter(|r| r.ok()).count();
     let doubtful = records.iter().filter(|r| r.status() == "doubtful").count();
     let bad = records.iter().filter(|r| r.exit_class() == 2).count();
-    let other = records.len() - ok - bad;
+    let skipped = records.iter().filter(|r| r.skipped.is_some()).count();
+    let other = records.len() - ok - bad - skipped;
     s.push_str(&format!(
-        "{ok} rigged{}, {bad} bad input{}, {other} other error{}\n",
+        "{ok} rigged{}, {bad} bad input{}, {other} other error{}{}\n",
         if doubtful > 0 {
             format!(" ({doubtful} doubtful)")
         } else {
             String::new()
         },
         if bad == 1 { "" } else { "s" },
-        if other == 1 { "" } else { "s" }
+        if other == 1 { "" } else { "s" },
+        if skipped > 0 {
+            format!(", {skipped} skipped")
+        } else {
+            String::new()
+        }
     ));
     s
 }

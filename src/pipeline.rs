@@ -16,15 +16,27 @@ use std::path::Path;
 /// face and hands, which would bias the layers.
 pub const MESH_SAMPLES: usize = 60_000;
 
-/// Below this many points a refusal says the point count may be why.
+/// Below this many points a refusal says the point count is likely why: from here
+/// nine clouds in ten rig (random subsamples of four dense 30,000-point dev clouds, ten
+/// each: 36 of 40 at 10,000, 39 of 40 at 15,000, 16 of 40 at 5,000).
 pub const SPARSE_POINTS: usize = 10_000;
 
-/// Few points blur a body into shapes it does not have: a refusal says so.
-fn sparse_hint(points: usize) -> String {
-    if points < SPARSE_POINTS {
-        format!(" (only {points} points: clouds of {SPARSE_POINTS} or more rig reliably)")
+/// Below this many points a refusal blames the point count first: the method starts to
+/// rig here (subsamples of six dense dev clouds, twenty each: 39 of 120 rig at 3,000, 16
+/// at 2,500, 2 at 2,000 and at 1,500; at 1,000 none of 40, the surface no longer closes).
+pub const MIN_POINTS_TO_RIG: usize = 3_000;
+
+/// A refusal of a cloud of `points` points: few points blur a body into shapes it does
+/// not have (limbs as wide as the torso, a body in pieces), so the count leads.
+fn refusal(points: usize, why: String) -> String {
+    if points < MIN_POINTS_TO_RIG {
+        format!(
+            "{points} points: too sparse, slicerig needs at least {MIN_POINTS_TO_RIG} ({SPARSE_POINTS} or more rig reliably); what failed: {why}"
+        )
+    } else if points < SPARSE_POINTS {
+        format!("{why} (likely too sparse: {points} points; clouds of {SPARSE_POINTS} or more rig reliably)")
     } else {
-        String::new()
+        why
     }
 }
 
@@ -64,7 +76,7 @@ pub fn skeleton_of(
 ) -> Result<(Vec<Vec3>, SkeletonResult)> {
     let pts = slicing_points(g);
     let r = skeleton::extract_parted(&pts, &|| surface_seams(g, &pts), params, &mut |_| true)
-        .map_err(|e| Error::bad_input(path, e.0))?;
+        .map_err(|e| Error::bad_input(path, refusal(pts.len(), e.0)))?;
     Ok((pts, r))
 }
 
@@ -264,18 +276,18 @@ pub fn rig_of(path: &Path, geometry: &Geometry, opts: &RigOptions) -> Result<Rig
             passed
         },
     )
-    .map_err(|e| Error::bad_input(path, format!("{}{}", e.0, sparse_hint(pts.len()))))?;
+    .map_err(|e| Error::bad_input(path, refusal(pts.len(), e.0)))?;
     let (rig, stature, check) = match accepted.or(first) {
         Some(a) => a,
         None => assemble(geometry, &pts, &sk, opts),
     };
     if !check.passed() && !opts.allow_doubtful {
+        let why = format!("the rig fails its self-check: {}", check.reason());
         return Err(Error::bad_input(
             path,
             format!(
-                "the rig fails its self-check: {}{} (--allow-doubtful writes it anyway)",
-                check.reason(),
-                sparse_hint(pts.len())
+                "{} (--allow-doubtful writes it anyway)",
+                refusal(pts.len(), why)
             ),
         ));
     }

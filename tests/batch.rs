@@ -40,7 +40,8 @@ fn body_start(bytes: &[u8]) -> usize {
         + tag.len()
 }
 
-/// `in/` with two good scans (`*_scan.ply`) and three broken ones.
+/// `in/` with two good scans (`*_scan.ply`), three broken ones, and two files that are
+/// not scans by their extension.
 fn scan_folder(root: &Path) -> PathBuf {
     let dir = root.join("in");
     std::fs::create_dir_all(&dir).expect("in/");
@@ -54,8 +55,9 @@ fn scan_folder(root: &Path) -> PathBuf {
     let at = body_start(&scan) + 1000 * 12 + 4;
     nan[at..at + 4].copy_from_slice(&f32::NAN.to_le_bytes());
     std::fs::write(dir.join("nan.ply"), &nan).expect("write");
-    // Not a scan by its extension: never picked up.
+    // Not scans by their extension: never read, listed as skipped.
     std::fs::write(dir.join("notes.md"), b"# not a scan\n").expect("write");
+    std::fs::write(dir.join("body.stl"), b"solid body\nendsolid body\n").expect("write");
     dir
 }
 
@@ -93,7 +95,7 @@ fn a_folder_rigs_the_good_scans_and_reports_the_broken_ones() {
     assert!(!err.contains("panicked"), "{err}");
 
     let lines = report(&root.join("out/report.jsonl"));
-    assert_eq!(lines.len(), 5, "{lines:?}");
+    assert_eq!(lines.len(), 7, "{lines:?}");
     for good in ["alice_scan.ply", "bob_scan.ply"] {
         let l = line_for(&lines, good);
         assert_eq!(l["status"], "ok", "{l}");
@@ -141,9 +143,27 @@ fn a_folder_rigs_the_good_scans_and_reports_the_broken_ones() {
         );
         assert!(out.lines().any(|r| r.contains(bad) && r.contains("error")));
     }
+    // #13, 6: files of other types are listed, in the table and the report, not dropped.
+    for (skipped, ext) in [("notes.md", ".md"), ("body.stl", ".stl")] {
+        let l = line_for(&lines, skipped);
+        assert_eq!(l["status"], "skipped", "{l}");
+        assert_eq!(l["exit_class"], 0, "{l}");
+        assert!(l["output"].is_null() && l["error"].is_null(), "{l}");
+        let why = l["reason"].as_str().expect("a reason");
+        assert!(
+            why.contains("not a scan file") && why.contains(ext),
+            "{why}"
+        );
+        assert!(
+            out.lines()
+                .any(|r| r.contains(skipped) && r.contains("skipped") && r.contains(ext)),
+            "{out}"
+        );
+        assert!(!err.contains(skipped), "{err}");
+    }
     assert!(out.contains("input") && out.contains("status") && out.contains("seconds"));
     assert!(
-        out.contains("2 rigged, 3 bad inputs, 0 other errors"),
+        out.contains("2 rigged, 3 bad inputs, 0 other errors, 2 skipped"),
         "{out}"
     );
     let written: Vec<String> = std::fs::read_dir(root.join("out"))

@@ -1,6 +1,7 @@
 //! The command line as a user meets it: bad input gets one clear line and exit 2,
 //! outputs are never partial, inputs and existing files are never overwritten.
 
+mod cli_messages;
 mod common;
 use common::*;
 use std::path::{Path, PathBuf};
@@ -11,7 +12,8 @@ fn bin() -> &'static str {
 }
 
 fn tmpdir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("slicerig-cli-{name}"));
+    // The process id keeps two checkouts testing at once out of each other's way.
+    let d = std::env::temp_dir().join(format!("slicerig-cli-{name}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).expect("temp dir");
     d
@@ -458,21 +460,35 @@ fn a_wrong_up_is_refused_and_the_right_one_rigs() {
     assert_eq!(code, 0, "{err}");
 }
 
-/// A cloud too sparse to show a body is refused with the point count named.
+/// A cloud too sparse to show a body is refused with the point count first and the
+/// count it needs (#13: "the extremities' widths do not fit" said nothing of it).
 #[test]
 fn a_sparse_cloud_is_told_its_point_count() {
     let d = tmpdir("sparse");
     let pts = read_xyz(&samples().join("scan.ply"));
-    let step = pts.len() / 1500;
-    let few: Vec<[f32; 3]> = pts.iter().step_by(step.max(1)).copied().collect();
-    let input = d.join("few.ply");
-    write_ply_xyz(&input, &few);
-    let (code, err) = rig(&input, &d.join("few.glb"), &[]);
-    if code == 0 {
-        return; // rigged after all: nothing to say about the count
+    let mut refused = 0;
+    for (target, needle) in [
+        (1000, "points: too sparse, slicerig needs at least 3000"),
+        (1500, "points: too sparse, slicerig needs at least 3000"),
+        (3500, "(likely too sparse: "),
+    ] {
+        let step = pts.len() / target;
+        let few: Vec<[f32; 3]> = pts.iter().step_by(step.max(1)).copied().collect();
+        let input = d.join(format!("few{target}.ply"));
+        write_ply_xyz(&input, &few);
+        let (code, err) = rig(&input, &d.join(format!("few{target}.glb")), &["-q"]);
+        if code == 0 {
+            continue; // rigged after all: nothing to say about the count
+        }
+        assert_eq!(code, 2, "{err}");
+        assert_eq!(err.trim().lines().count(), 1, "{err}");
+        assert!(err.contains(needle), "{target}: {err}");
+        assert!(err.contains(&format!("{} points", few.len())), "{err}");
+        assert!(err.contains("10000 or more rig reliably"), "{err}");
+        refused += 1;
     }
-    assert_eq!(code, 2, "{err}");
-    assert!(err.contains(&format!("only {} points", few.len())), "{err}");
+    // 1,000 points of the sample do not close into a surface: that one is always refused.
+    assert!(refused > 0, "every sparse cloud rigged: nothing was tested");
 }
 
 /// `rig --debug-dir` draws the rig and, per limb, the radius along its chain with the

@@ -9,7 +9,7 @@
 #   clippy    cargo clippy --all-targets --release -- -D warnings
 #   test      cargo nextest run --release (if cargo-nextest is on PATH) else cargo test --release
 #   build     cargo build --release
-#   pytest    .venv/bin/python -m pytest -q tests/python [PYTEST_ARGS...]
+#   pytest    .venv/bin/python -m pytest -v tests/python [PYTEST_ARGS...] (one line per test)
 # Each step prints its wall time; a summary follows at the end.
 set -euo pipefail
 
@@ -61,7 +61,8 @@ rust_tests() {
 
 python_tests() {
     local rc=0
-    "$ROOT/.venv/bin/python" -m pytest -q tests/python "$@" || rc=$?
+    # -v: one line per test as it finishes (name and PASSED/FAILED), not a row of dots.
+    "$ROOT/.venv/bin/python" -m pytest -v tests/python "$@" || rc=$?
     if [[ $rc -eq 5 ]]; then
         echo "pytest collected no tests (exit 5); treating as success" >&2
         return 0
