@@ -3,7 +3,7 @@
 
 use super::args::Common;
 use glam::Vec3;
-use slicerig::draw::{render_views, Scene};
+use slicerig::debug::{render_views, Scene, PICTURE_SIZE};
 use slicerig::error::Error;
 use slicerig::geometry::Geometry;
 use slicerig::normalize::{self, BodyFrame};
@@ -101,5 +101,5 @@ fn write_points(dir: &Path, points: &[Vec3]) -> std::io::Result<()> {
         let sample = points.iter().step_by(step);
         scene.points = sample.map(|p| (*p, [90, 90, 90])).collect();
     }
-    render_views(&dir.join(POINTS_PNG), &scene, up, front, 500)
+    render_views(&dir.join(POINTS_PNG), &scene, up, front, PICTURE_SIZE)
 }
