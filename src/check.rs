@@ -7,10 +7,10 @@
 //! solid comes from the points, the chain lengths and radii from the skeleton, so a
 //! joint placed by proportion on the wrong limb still fails.
 
-use crate::graph::{Chain, CurveSkeleton};
 use crate::humanoid::{Bone, Polyline, Rig};
-use crate::normalize::BodyFrame;
-use crate::voxel::Grid;
+use crate::skeleton::graph::{Chain, CurveSkeleton};
+use crate::skeleton::normalize::BodyFrame;
+use crate::skeleton::voxel::Grid;
 use glam::{IVec3, Vec3};
 
 /// The body's solid, for inside tests in the input frame.
@@ -567,7 +567,7 @@ mod tests {
         let mut sk = crate::humanoid::tests::stick_skeleton(&free);
         // Thighs thicker than arms, as on a person.
         for n in &mut sk.nodes {
-            if n.part == crate::graph::Part::Leg {
+            if n.part == crate::skeleton::graph::Part::Leg {
                 n.radius = 0.07;
             }
         }

@@ -1,7 +1,7 @@
 //! `--debug-dir`: a picture of every stage, front and side (like the paper's Fig. 20).
 
 use crate::draw::{palette, render_views, Rgb, Scene};
-use crate::graph::Part;
+use crate::skeleton::graph::Part;
 use crate::skeleton::{SkeletonResult, Stages};
 use glam::Vec3;
 use std::path::Path;
@@ -127,7 +127,7 @@ pub fn write_stages(
 pub fn write_failed_stages(
     dir: &Path,
     points: &[Vec3],
-    seams: &[crate::seams::Seam],
+    seams: &[crate::skeleton::seams::Seam],
     params: &crate::skeleton::SkeletonParams,
 ) -> std::io::Result<bool> {
     let Ok(st) = crate::skeleton::decompose(points, seams, params) else {
@@ -204,7 +204,7 @@ pub fn write_rig(
 /// and ankles are placed on (issue #12).
 pub fn write_profiles(
     dir: &Path,
-    sk: &crate::graph::CurveSkeleton,
+    sk: &crate::skeleton::graph::CurveSkeleton,
     rig: &crate::humanoid::Rig,
     naming: &crate::humanoid::Naming,
 ) -> std::io::Result<()> {

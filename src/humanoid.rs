@@ -6,7 +6,7 @@
 //! distances as fractions of standing height, measured along the limb from its
 //! extremity, so they hold in any pose).
 
-use crate::graph::{Chain, CurveSkeleton};
+use crate::skeleton::graph::{Chain, CurveSkeleton};
 use glam::{Quat, Vec3};
 
 /// The bones of the rig, in hierarchy order (parents first).
@@ -627,7 +627,7 @@ fn on_lower_axis(pl: &Polyline, s_end: f32, h: f32) -> Vec3 {
     let shin: Vec<Vec3> = (0..=8)
         .map(|k| pl.at(s_end + (0.04 + 0.0125 * k as f32) * h))
         .collect();
-    let axis = crate::normalize::pca(&shin);
+    let axis = crate::skeleton::normalize::pca(&shin);
     let (c, u) = (axis.mean, axis.axes[0]);
     if !u.is_finite() || axis.eigenvalues[0] <= 0.0 {
         return at;
@@ -935,7 +935,7 @@ pub(crate) mod tests {
     /// A standing stick skeleton 1.8 tall (y up, z front, +x left). `left_arm` is the
     /// left arm's line from the torso out; the right arm hangs free.
     pub(crate) fn stick_skeleton(left_arm: &[Vec3]) -> CurveSkeleton {
-        use crate::graph::{Part, SkeletonNode};
+        use crate::skeleton::graph::{Part, SkeletonNode};
         let mut nodes: Vec<SkeletonNode> = Vec::new();
         // Points every 3 cm along a polyline, as new nodes after `start` (a node).
         let mut line = |start: Option<usize>, pts: &[Vec3], part: Part| -> Vec<usize> {

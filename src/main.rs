@@ -547,7 +547,7 @@ fn inspect_cmd(input: &Path, json: bool, params: &ParamArgs) -> Result<()> {
             let (sk, rig, stature) = (&r.skeleton, &r.rig, r.stature);
             let (up, front) = (&rig.up, &rig.front);
             let chains = &sk.skeleton;
-            let n = |c: &slicerig::graph::Chain| c.nodes.len();
+            let n = |c: &slicerig::skeleton::graph::Chain| c.nodes.len();
             let obj = v
                 .as_object_mut()
                 .ok_or_else(|| Error::Internal("json".into()))?;

@@ -5,8 +5,8 @@ use crate::error::{Error, Result};
 use crate::export::{self, ExportJoint, ExportScene};
 use crate::geometry::Geometry;
 use crate::humanoid::{self, Naming, Rig};
-use crate::normalize::{self, BodyFrame};
-use crate::seams::{self, Seam, SurfaceGraph};
+use crate::skeleton::normalize::{self, BodyFrame};
+use crate::skeleton::seams::{self, Seam, SurfaceGraph};
 use crate::skeleton::{self, SkeletonParams, SkeletonResult};
 use crate::{io, skin};
 use glam::{Mat3, Vec3};
@@ -40,7 +40,7 @@ pub fn slicing_points(g: &Geometry) -> Vec<Vec3> {
     g.positions.clone()
 }
 
-/// Where the surface's sheets touch ([`crate::seams`]): found on a mesh from its own
+/// Where the surface's sheets touch ([`crate::skeleton::seams`]): found on a mesh from its own
 /// edges. A cloud has none to go by (its neighbours bridge every crease between two
 /// touching parts; see the README on what was tried).
 pub fn surface_seams(g: &Geometry, pts: &[Vec3]) -> Vec<Seam> {
@@ -210,7 +210,7 @@ fn assemble(
     let mut rig = humanoid::build_rig(&sk.skeleton, up, front, stature);
     // Joints placed by proportion along a limb's axis can overshoot on a shape that is
     // barely human; no joint of a person lies outside the scan's bounds.
-    let (lo, hi) = crate::normalize::oriented_bounds(&geometry.positions);
+    let (lo, hi) = crate::skeleton::normalize::oriented_bounds(&geometry.positions);
     for j in &mut rig.joints {
         j.position = j.position.clamp(lo, hi);
         j.tail = j.tail.clamp(lo, hi);

@@ -44,7 +44,7 @@
 
 use crate::geometry::Geometry;
 use crate::humanoid::{Bone, Rig};
-use crate::voxel::{self, Grid};
+use crate::skeleton::voxel::{self, Grid};
 use glam::Vec3;
 use kiddo::{ImmutableKdTree, SquaredEuclidean};
 use rayon::prelude::*;

@@ -551,7 +551,7 @@ fn most_stick_humans_are_rigged() {
 }
 
 /// A raised arm pressed against the side of the head fuses with it in the solid: the
-/// plain slicing finds no head. The contact is cut (`slicerig::contact`) and the head
+/// plain slicing finds no head. The contact is cut (`slicerig::skeleton::contact`) and the head
 /// comes out as its own extremity.
 #[test]
 fn raised_arm_against_the_head_is_cut_apart() {

@@ -34,7 +34,7 @@ fn samples_give_a_tree_with_five_ends_inside_the_body() {
 }
 
 /// Distance from `p` to the nearest edge of the skeleton.
-fn distance_to(sk: &slicerig::graph::CurveSkeleton, p: Vec3) -> f32 {
+fn distance_to(sk: &slicerig::skeleton::graph::CurveSkeleton, p: Vec3) -> f32 {
     sk.edges
         .iter()
         .map(|e| {
@@ -87,7 +87,7 @@ const MIN_INSIDE: f32 = 0.98;
 /// from the skull up, when it is under half the radius: a limb then runs through the
 /// head (a raised arm resting against it, pulled into it). On the dev inputs the
 /// nearest is 71 %.
-fn limb_in_head(sk: &slicerig::graph::CurveSkeleton) -> Option<f32> {
+fn limb_in_head(sk: &slicerig::skeleton::graph::CurveSkeleton) -> Option<f32> {
     let k = sk.skull_in_head()?;
     let radius = sk.nodes[sk.head.nodes[k]].radius;
     let nearest = sk
@@ -198,7 +198,7 @@ fn a_meshs_seams_lie_where_it_touches_itself() {
         Vec3::new(v[0], v[1], v[2])
     };
     let hands = [joint("leftHand"), joint("rightHand")];
-    let far = |g: &slicerig::geometry::Geometry| -> Vec<slicerig::seams::Seam> {
+    let far = |g: &slicerig::geometry::Geometry| -> Vec<slicerig::skeleton::seams::Seam> {
         slicerig::pipeline::surface_seams(g, &slicing_points(g))
             .into_iter()
             .filter(|s| s.along >= 0.25 * height)

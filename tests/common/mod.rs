@@ -40,7 +40,7 @@ pub fn winding(mesh: &slicerig::geometry::Geometry, p: Vec3) -> f32 {
 
 /// Share of the skeleton's used nodes inside the mesh.
 pub fn inside_share(
-    sk: &slicerig::graph::CurveSkeleton,
+    sk: &slicerig::skeleton::graph::CurveSkeleton,
     mesh: &slicerig::geometry::Geometry,
 ) -> f32 {
     let deg = sk.degree();

@@ -9,9 +9,9 @@
 //! touch are the contact, and cutting them from the solid lets the body be sliced again
 //! into a tree with the head apart.
 
-use crate::graph::path_to_root;
-use crate::regions::Region;
-use crate::voxel::{neighbours26, Grid};
+use crate::skeleton::graph::path_to_root;
+use crate::skeleton::regions::Region;
+use crate::skeleton::voxel::{neighbours26, Grid};
 use glam::Vec3;
 
 /// A branch whose outer part is a thin limb and whose inner part is that limb fused

@@ -6,7 +6,7 @@
 //! input's axes: the head is the extremity nearest the root along the body, the legs
 //! are the two farthest from the head along the skeleton, the arms the other two.
 
-use crate::regions::Region;
+use crate::skeleton::regions::Region;
 use glam::Vec3;
 
 /// Body part of a skeleton node: the paper's torso "M" and limbs "N", named.

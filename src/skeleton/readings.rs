@@ -4,12 +4,12 @@
 //! in the region tree cut, with the head named without its width rule. The first
 //! reading whose rig passes is taken; which one it was travels with the skeleton.
 
-use crate::graph;
-use crate::seams::Seam;
-use crate::skeleton::{
+use crate::skeleton::decompose::{
     cut_contacts, decompose_peeled, local_up, name_extremities, reslice, skeletonize_named,
     SkeletonError, SkeletonParams, SkeletonResult, Stages,
 };
+use crate::skeleton::graph;
+use crate::skeleton::seams::Seam;
 use glam::Vec3;
 
 /// A reading of the scan: the first is the body as it is; the others, tried when a
@@ -104,7 +104,7 @@ pub fn extract_accepted(
     extract_parted(points, &Vec::new, params, accept)
 }
 
-/// [`extract_accepted`] with the surface's seams ([`crate::seams`], input frame) as
+/// [`extract_accepted`] with the surface's seams ([`crate::skeleton::seams`], input frame) as
 /// further readings: when the body as it is fails, the solid is cut along them, so
 /// parts that only touch are parted before it is sliced again. `seams` is called once,
 /// and only if the first reading fails.

@@ -8,7 +8,7 @@
 //! the torso's deepest point inside the solid body, whose level sets cross every
 //! limb at right angles to its own course, whatever the pose.
 
-use crate::voxel::{self, Grid};
+use crate::skeleton::voxel::{self, Grid};
 use glam::Vec3;
 
 /// What the layers are level sets of.

@@ -19,7 +19,7 @@ use glam::Vec3;
 use kiddo::{ImmutableKdTree, SquaredEuclidean};
 use rayon::prelude::*;
 
-use crate::voxel::Grid;
+use crate::skeleton::voxel::Grid;
 
 /// A surface as a graph: points with outward normals and their neighbour lists.
 #[derive(Clone, Debug, Default)]

@@ -2,8 +2,8 @@
 //! regions; each region's centre is its L1 median, a skeleton candidate, and its
 //! cross-section area tells the torso "M" from the limbs "N".
 
-use crate::slice::Layers;
-use crate::voxel::{neighbours26, Grid};
+use crate::skeleton::slice::Layers;
+use crate::skeleton::voxel::{neighbours26, Grid};
 use glam::Vec3;
 
 /// One connected region of one layer.

@@ -1,15 +1,16 @@
-//! The whole curve-skeleton stage: points in, a named curve skeleton in the input's
-//! frame out. Each step is a module of its own; this file only wires them.
+//! The conductor of the curve-skeleton stage: points in, a named curve skeleton in the
+//! input's frame out. Each step is a module of its own; this file only wires them (the
+//! order is in [`crate::skeleton`]).
 
-use crate::contact;
-use crate::graph::{self, Chain, CurveSkeleton};
-use crate::normalize::{self, BodyFrame, Pca};
-pub use crate::readings::{extract, extract_accepted, extract_parted, Reading};
-use crate::refine::{self, RefineParams};
-use crate::regions::{self, Region};
-use crate::seams::{self, Seam};
-use crate::slice::{self, Layers, Slicing};
-use crate::voxel::{self, Grid};
+use crate::skeleton::contact;
+use crate::skeleton::graph::{self, Chain, CurveSkeleton};
+use crate::skeleton::normalize::{self, BodyFrame, Pca};
+use crate::skeleton::readings::Reading;
+use crate::skeleton::refine::{self, RefineParams};
+use crate::skeleton::regions::{self, Region};
+use crate::skeleton::seams::{self, Seam};
+use crate::skeleton::slice::{self, Layers, Slicing};
+use crate::skeleton::voxel::{self, Grid};
 use glam::Vec3;
 
 /// User-facing parameters; every default works across poses and bodies.
@@ -57,7 +58,7 @@ pub struct Stages {
     pub root_region: usize,
     /// Leaf regions after pruning: the extremities.
     pub leaves: Vec<usize>,
-    /// The surface's seams the solid was cut along ([`crate::seams`]), input frame;
+    /// The surface's seams the solid was cut along ([`crate::skeleton::seams`]), input frame;
     /// empty when there were none or the cut would have severed a part.
     pub seams: Vec<Seam>,
     /// Seconds spent in each stage, in order.
@@ -649,6 +650,7 @@ fn front_line_of(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::skeleton::extract;
 
     #[test]
     fn a_bent_knee_votes_for_the_front_and_a_straight_leg_does_not() {

@@ -6,9 +6,9 @@
 //! are merged (Fig. 16); the joining lines are centralised with interpolation points
 //! (Table 2); chains are smoothed.
 
-use crate::graph::{Chain, CurveSkeleton, Part, RegionChain, SkeletonNode, Topology};
-use crate::regions::{l1_median, Region};
-use crate::voxel::Grid;
+use crate::skeleton::graph::{Chain, CurveSkeleton, Part, RegionChain, SkeletonNode, Topology};
+use crate::skeleton::regions::{l1_median, Region};
+use crate::skeleton::voxel::Grid;
 use glam::{IVec3, Vec3};
 
 /// Parameters of the connection and refinement steps, in model units.
@@ -163,7 +163,7 @@ pub fn section_cells(
     let mut pts = Vec::new();
     while let Some(d) = stack.pop() {
         pts.push(grid.centre(c0 + d));
-        for (o, _) in crate::voxel::neighbours26() {
+        for (o, _) in crate::skeleton::voxel::neighbours26() {
             let e = d + o;
             if e.abs().max_element() > r_cells {
                 continue;
@@ -196,7 +196,7 @@ pub fn farthest_ahead(grid: &Grid, depth: &[f32], end: Vec3, dir: Vec3, reach: f
     while let Some(c) = stack.pop() {
         let p = grid.centre(c);
         reached.push(((p - end).dot(dir), p));
-        for (o, _) in crate::voxel::neighbours26() {
+        for (o, _) in crate::skeleton::voxel::neighbours26() {
             let m = c + o;
             if !grid.contains(m) {
                 continue;
@@ -926,7 +926,7 @@ mod tests {
                 neck || (p - Vec3::new(0.0, 0.9, 0.0)).length() < 0.2
             })
             .collect();
-        let depth = crate::voxel::depth(&grid, &solid);
+        let depth = crate::skeleton::voxel::depth(&grid, &solid);
         let node = |y: f32, part| SkeletonNode {
             position: Vec3::new(0.0, y, 0.0),
             part,
@@ -1000,7 +1000,7 @@ mod tests {
                 rod || p.length() < 0.2
             })
             .collect();
-        let depth = crate::voxel::depth(&grid, &solid);
+        let depth = crate::skeleton::voxel::depth(&grid, &solid);
         let p = Vec3::new(0.3, 0.0, 0.0);
         assert!(
             pull_inside(&grid, &depth, p, 0.3).x < 0.2,

@@ -1,0 +1,49 @@
+//! The curve skeleton: surface points in (any frame, any unit), a named curve skeleton
+//! in the input's frame out ([`SkeletonResult`]). The paper's stages, in order:
+//!
+//! 1. [`normalize`] (§4.1): points → PCA main trend, oriented box, body frame.
+//! 2. [`voxel`]: points in the body frame → grid, surface occupancy, solid, depth.
+//! 3. [`slice`] (§4.2, eq. 2): solid → layers of thickness h along the geodesic
+//!    distance from the torso's deepest cell.
+//! 4. [`regions`] (§4.2 grid growth): layers → connected regions, each with its L1
+//!    median (a skeleton candidate) and area.
+//! 5. [`graph`] (labels by area, §4.3): region tree → extremities, named head, arms,
+//!    legs ([`graph::Topology`]); also the skeleton's own types.
+//! 6. [`refine`] (§4.3 connection rule, eqs. 3–7; §4.4 refinement): named region
+//!    chains → [`graph::CurveSkeleton`] in the body frame.
+//!
+//! Beyond the paper, for limbs that touch: [`seams`] (sheets of the surface pressed
+//! together, cut from the solid before slicing), [`contact`] (contacts seen in the
+//! region tree, cut and sliced again) and [`readings`] (the retries: the scan read again
+//! when its rig fails the self-check). The conductor that wires the stages, times them
+//! and maps the result back to the input's frame is `decompose` ([`decompose()`] for
+//! stages 1–4, [`skeletonize`] for 5–6, [`extract`] for all with the retries).
+
+// The stages, in the paper's order (the declarations are kept apart so they stay so).
+pub mod normalize;
+
+pub mod voxel;
+
+pub mod slice;
+
+pub mod regions;
+
+pub mod graph;
+
+pub mod refine;
+
+// Beyond the paper: parting limbs that touch, and the retries.
+pub mod seams;
+
+pub mod contact;
+
+pub mod readings;
+
+// The conductor.
+mod decompose;
+
+pub use decompose::{
+    cut_contacts, decompose, reslice, skeletonize, SkeletonError, SkeletonParams, SkeletonResult,
+    Stages,
+};
+pub use readings::{extract, extract_accepted, extract_parted, Reading};
