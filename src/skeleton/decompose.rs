@@ -3,7 +3,8 @@
 //! order is in [`crate::skeleton`]).
 
 use crate::skeleton::contact;
-use crate::skeleton::graph::{self, Chain, CurveSkeleton};
+use crate::skeleton::facing::facing;
+use crate::skeleton::graph::{self, CurveSkeleton};
 use crate::skeleton::normalize::{self, BodyFrame, Pca};
 use crate::skeleton::readings::Reading;
 use crate::skeleton::refine::{self, RefineParams};
@@ -136,92 +137,24 @@ pub(crate) fn decompose_peeled(
         timings.push((what, clock.elapsed().as_secs_f64()));
         clock = std::time::Instant::now();
     };
-    let pca = oriented_pca(points);
-    let [l1, l2, l3] = pca.eigenvalues;
-    if l1.is_nan() || l1 <= 0.0 || l2 < l1 * 1e-4 {
-        return Err(SkeletonError(
-            "the points lie on a line, not on a body".into(),
-        ));
-    }
-    if l3 < l1 * 1e-5 {
-        return Err(SkeletonError(
-            "the points lie on a plane, not on a body".into(),
-        ));
-    }
-    let frame = BodyFrame::from_pca(&pca);
-    let local = frame.points_to_local(points);
-    let (lo, hi) = normalize::oriented_bounds(&local);
-    let extent = (hi - lo).max_element();
-    // f32 grids need room: coordinates within ±1e30 (no scanner's unit comes close) and
-    // an extent that a grid cell can still divide.
-    let span = lo.abs().max(hi.abs()).max_element();
-    if !(extent.is_finite() && span.is_finite() && span < 1e30) {
-        return Err(SkeletonError(
-            "the coordinates are too large to measure (their extent overflows)".into(),
-        ));
-    }
-    if extent < 1e-30 || extent < span * 1e-6 {
-        return Err(SkeletonError(
-            "the points span too small a region to measure at their coordinates' precision".into(),
-        ));
-    }
+    let Normalised {
+        pca,
+        frame,
+        local,
+        lo,
+        hi,
+        extent,
+    } = normalise(points)?;
     tick("normalize (PCA, frame)");
-
-    // Grid: μ from the extent, coarsened where the cloud is too sparse to close the surface.
-    let mut size = extent / params.grid_cells.max(16) as f32;
-    let mut grid = Grid::covering(lo, hi, size);
-    let mut occ = voxel::occupancy(&grid, &local);
-    let filled = occ.iter().filter(|&&o| o).count().max(1);
-    let per_cell = local.len() as f32 / filled as f32;
-    if per_cell < 3.0 {
-        // Coarser cells until the surface closes (at most 24 across the extent).
-        size = (size * (3.0 / per_cell).sqrt()).min(extent / 24.0);
-        grid = Grid::covering(lo, hi, size);
-        occ = voxel::occupancy(&grid, &local);
-    }
+    let (grid, occ) = occupancy_grid(&local, lo, hi, extent, params);
     tick("grid occupancy");
-    // Outliers and specks: drop surface components far smaller than the body (a
-    // foot torn off by a hole in the scan is not a speck: it is bridged back below).
-    let surface = voxel::keep_large_components(&grid, &occ, 0.003);
-    let solid = voxel::solid_fill(&grid, &surface, 5);
-    // The bridged body is rebuilt from its labels below, keeping the largest part.
-    // Pieces torn off by a hole or a missing band (a hand below a belly band) are joined
-    // back across gaps of up to 5.5 % of the extent (7 cells at the default grid).
-    let max_gap = (0.055 * extent / grid.size).ceil() as usize;
-    let (_, label, component_sizes) = voxel::bridge_gaps_labelled(&grid, &solid, max_gap, 0.003);
-    // One person per scan: a second body of similar size is refused, not ignored.
-    let mut sizes = component_sizes.clone();
-    sizes.sort_unstable_by(|a, b| b.cmp(a));
-    if sizes.len() > 1 && sizes[1] * 2 >= sizes[0] {
-        let n = sizes.iter().filter(|&&s| s * 2 >= sizes[0]).count();
-        return Err(SkeletonError(format!(
-            "found {n} separate bodies of similar size; slicerig rigs one person per scan"
-        )));
-    }
-    let solid = voxel::keep_large_labels(&label, &component_sizes, 1.0);
-    let (solid, seams) = cut_seams(&grid, solid, &frame, seams);
+    let SolidBody {
+        surface,
+        solid,
+        seams,
+    } = solid_body(&grid, &occ, extent, &frame, seams)?;
     tick("solid fill");
-    // A body whose surface did not close (too sparse, or torn open) fills only a part
-    // of what the points span.
-    let span = |set: &[bool]| {
-        let ys = set
-            .iter()
-            .enumerate()
-            .filter(|(_, v)| **v)
-            .map(|(i, _)| grid.cell(i).y);
-        let (lo_y, hi_y) = ys.fold((i32::MAX, i32::MIN), |(a, b), y| (a.min(y), b.max(y)));
-        if hi_y < lo_y {
-            0.0
-        } else {
-            (hi_y - lo_y + 1) as f32
-        }
-    };
-    if span(&solid) < 0.7 * span(&surface) {
-        return Err(SkeletonError(format!(
-            "the surface does not close into a body: the solid fills {:.0} % of the points' length (too sparse or torn open)",
-            100.0 * span(&solid) / span(&surface).max(1.0)
-        )));
-    }
+    check_closed(&grid, &surface, &solid)?;
     let depth = voxel::depth(&grid, &solid);
     tick("depth");
     let thickness = slice::layer_thickness(extent, params.layers).max(grid.size * 1.8);
@@ -255,6 +188,154 @@ pub(crate) fn decompose_peeled(
         seams,
         timings,
     })
+}
+
+/// The cloud normalised (§4.1): its PCA, the body frame, the points in that frame and
+/// their oriented bounding box.
+struct Normalised {
+    pca: Pca,
+    frame: BodyFrame,
+    local: Vec<Vec3>,
+    lo: Vec3,
+    hi: Vec3,
+    /// The box's longest side.
+    extent: f32,
+}
+
+/// The body frame of the points, refused when the points are no body (a line, a
+/// plane) or their extent cannot be measured in f32 grids.
+fn normalise(points: &[Vec3]) -> Result<Normalised, SkeletonError> {
+    let pca = oriented_pca(points);
+    let [l1, l2, l3] = pca.eigenvalues;
+    if l1.is_nan() || l1 <= 0.0 || l2 < l1 * 1e-4 {
+        return Err(SkeletonError(
+            "the points lie on a line, not on a body".into(),
+        ));
+    }
+    if l3 < l1 * 1e-5 {
+        return Err(SkeletonError(
+            "the points lie on a plane, not on a body".into(),
+        ));
+    }
+    let frame = BodyFrame::from_pca(&pca);
+    let local = frame.points_to_local(points);
+    let (lo, hi) = normalize::oriented_bounds(&local);
+    let extent = (hi - lo).max_element();
+    // f32 grids need room: coordinates within ±1e30 (no scanner's unit comes close) and
+    // an extent that a grid cell can still divide.
+    let span = lo.abs().max(hi.abs()).max_element();
+    if !(extent.is_finite() && span.is_finite() && span < 1e30) {
+        return Err(SkeletonError(
+            "the coordinates are too large to measure (their extent overflows)".into(),
+        ));
+    }
+    if extent < 1e-30 || extent < span * 1e-6 {
+        return Err(SkeletonError(
+            "the points span too small a region to measure at their coordinates' precision".into(),
+        ));
+    }
+    Ok(Normalised {
+        pca,
+        frame,
+        local,
+        lo,
+        hi,
+        extent,
+    })
+}
+
+/// The grid over the box and the cells the points occupy. Grid: μ from the extent,
+/// coarsened where the cloud is too sparse to close the surface.
+fn occupancy_grid(
+    local: &[Vec3],
+    lo: Vec3,
+    hi: Vec3,
+    extent: f32,
+    params: &SkeletonParams,
+) -> (Grid, Vec<bool>) {
+    let mut size = extent / params.grid_cells.max(16) as f32;
+    let mut grid = Grid::covering(lo, hi, size);
+    let mut occ = voxel::occupancy(&grid, local);
+    let filled = occ.iter().filter(|&&o| o).count().max(1);
+    let per_cell = local.len() as f32 / filled as f32;
+    if per_cell < 3.0 {
+        // Coarser cells until the surface closes (at most 24 across the extent).
+        size = (size * (3.0 / per_cell).sqrt()).min(extent / 24.0);
+        grid = Grid::covering(lo, hi, size);
+        occ = voxel::occupancy(&grid, local);
+    }
+    (grid, occ)
+}
+
+/// The voxel body.
+struct SolidBody {
+    /// The surface's cells, specks dropped.
+    surface: Vec<bool>,
+    solid: Vec<bool>,
+    /// The seams the solid was cut along (input frame).
+    seams: Vec<Seam>,
+}
+
+/// The surface without specks, and the solid body inside it: gaps bridged, one body
+/// kept (a second of similar size is refused), cut along the seams when that severs no
+/// part.
+fn solid_body(
+    grid: &Grid,
+    occ: &[bool],
+    extent: f32,
+    frame: &BodyFrame,
+    seams: &[Seam],
+) -> Result<SolidBody, SkeletonError> {
+    // Outliers and specks: drop surface components far smaller than the body (a
+    // foot torn off by a hole in the scan is not a speck: it is bridged back below).
+    let surface = voxel::keep_large_components(grid, occ, 0.003);
+    let solid = voxel::solid_fill(grid, &surface, 5);
+    // The bridged body is rebuilt from its labels below, keeping the largest part.
+    // Pieces torn off by a hole or a missing band (a hand below a belly band) are joined
+    // back across gaps of up to 5.5 % of the extent (7 cells at the default grid).
+    let max_gap = (0.055 * extent / grid.size).ceil() as usize;
+    let (_, label, component_sizes) = voxel::bridge_gaps_labelled(grid, &solid, max_gap, 0.003);
+    // One person per scan: a second body of similar size is refused, not ignored.
+    let mut sizes = component_sizes.clone();
+    sizes.sort_unstable_by(|a, b| b.cmp(a));
+    if sizes.len() > 1 && sizes[1] * 2 >= sizes[0] {
+        let n = sizes.iter().filter(|&&s| s * 2 >= sizes[0]).count();
+        return Err(SkeletonError(format!(
+            "found {n} separate bodies of similar size; slicerig rigs one person per scan"
+        )));
+    }
+    let solid = voxel::keep_large_labels(&label, &component_sizes, 1.0);
+    let (solid, seams) = cut_seams(grid, solid, frame, seams);
+    Ok(SolidBody {
+        surface,
+        solid,
+        seams,
+    })
+}
+
+/// A body whose surface did not close (too sparse, or torn open) fills only a part
+/// of what the points span: refused.
+fn check_closed(grid: &Grid, surface: &[bool], solid: &[bool]) -> Result<(), SkeletonError> {
+    let span = |set: &[bool]| {
+        let ys = set
+            .iter()
+            .enumerate()
+            .filter(|(_, v)| **v)
+            .map(|(i, _)| grid.cell(i).y);
+        let (lo_y, hi_y) = ys.fold((i32::MAX, i32::MIN), |(a, b), y| (a.min(y), b.max(y)));
+        if hi_y < lo_y {
+            0.0
+        } else {
+            (hi_y - lo_y + 1) as f32
+        }
+    };
+    if span(solid) < 0.7 * span(surface) {
+        return Err(SkeletonError(format!(
+            "the surface does not close into a body: the solid fills {:.0} % of the points' length (too sparse or torn open)",
+            100.0 * span(solid) / span(surface).max(1.0)
+        )));
+    }
+    Ok(())
 }
 
 /// Layers, regions and extremities of a solid body.
@@ -506,175 +587,10 @@ pub(crate) fn skeletonize_named(
     })
 }
 
-/// Which way the body faces, perpendicular to `up`. The line: a torso is wider from
-/// side to side than from front to back, so the front–back line is the minor axis of
-/// the torso's cross-sections. The sign: the feet reach forward from the ankles.
-/// Confidence grows with both the torso's flatness and the feet's agreement.
-fn facing(sk: &CurveSkeleton, up: Vec3, height: f32, grid: &Grid, solid: &[bool]) -> (Vec3, f32) {
-    let flat = |v: Vec3| v - up * v.dot(up);
-    let pos = |i: usize| sk.nodes[i].position;
-    // Torso cross-sections at 25 %–75 % of the torso line.
-    let torso: Vec<Vec3> = sk.torso.nodes.iter().map(|&i| pos(i)).collect();
-    let radius = sk
-        .torso
-        .nodes
-        .iter()
-        .map(|&i| sk.nodes[i].radius)
-        .fold(0.0f32, f32::max)
-        .max(grid.size * 4.0);
-    let mut cov = [[0.0f64; 3]; 3];
-    let n = torso.len();
-    for (k, q) in torso.iter().enumerate() {
-        let t = k as f32 / (n.max(2) - 1) as f32;
-        if !(0.25..=0.75).contains(&t) {
-            continue;
-        }
-        let cells = refine::section_cells(grid, solid, *q, up, grid.size * 2.0, radius * 1.5);
-        if cells.is_empty() {
-            continue;
-        }
-        let mean = cells.iter().copied().sum::<Vec3>() / cells.len() as f32;
-        for c in &cells {
-            let d = flat(*c - mean);
-            let d = [d.x as f64, d.y as f64, d.z as f64];
-            for (i, row) in cov.iter_mut().enumerate() {
-                for (j, v) in row.iter_mut().enumerate() {
-                    *v += d[i] * d[j];
-                }
-            }
-        }
-    }
-    let (vals, vecs) = normalize::symmetric_eigen(cov);
-    let lateral = flat(vecs[0].as_vec3()).normalize_or(up.any_orthonormal_vector());
-    let torso_line = up.cross(lateral).normalize_or(up.any_orthonormal_vector());
-    let flatness = if vals[0] > 0.0 {
-        (1.0 - (vals[1] / vals[0]) as f32).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    let front_line = front_line_of(sk, up, height, torso_line, 6.0 * flatness);
-    let mut vote = 0.0f32;
-    for leg in &sk.legs {
-        let pts: Vec<Vec3> = sk.chain_points(leg);
-        let Some(&tip) = pts.last() else { continue };
-        if let Some(ankle) = ankle_of(&pts, tip, up, height) {
-            vote += flat(tip - ankle).dot(front_line) / (0.07 * height);
-            vote += knee_vote(&pts, ankle, front_line, height);
-        }
-    }
-    let conf = ((vote.abs() / 2.0).min(1.0) * (2.0 * flatness).min(1.0)).clamp(0.0, 1.0);
-    let front = if vote >= 0.0 { front_line } else { -front_line };
-    (front, conf)
-}
-
-/// The ankle of a leg chain: its last point more than 7 % of the height above `tip`.
-fn ankle_of(leg: &[Vec3], tip: Vec3, up: Vec3, height: f32) -> Option<Vec3> {
-    let tip_h = tip.dot(up);
-    leg.iter()
-        .rev()
-        .find(|p| p.dot(up) - tip_h > 0.07 * height)
-        .copied()
-}
-
-/// A bent knee points forward, whatever the pose: the chain's point farthest from the
-/// line from the hip to the ankle lies in front of it. Kneeling, the feet point back
-/// and outvote the toes' rule; the knee's bend says where the front is. Counts by how
-/// far the knee stands off that line (a straight leg says nothing). Ankle-to-toe votes
-/// are up to about ±1.5 each; a right-angled knee gives about +6.
-fn knee_vote(leg: &[Vec3], ankle: Vec3, front_line: Vec3, height: f32) -> f32 {
-    let Some(&hip) = leg.first() else { return 0.0 };
-    leg.iter()
-        .take_while(|p| **p != ankle)
-        .map(|&p| p - crate::geometry::closest_on_segment(p, hip, ankle))
-        .max_by(|a, b| a.length().total_cmp(&b.length()))
-        .map_or(0.0, |bend| {
-            // Below 2 % of the height the bend is the chain's own wobble.
-            let depth = bend.length();
-            if depth < 0.02 * height {
-                0.0
-            } else {
-                bend.dot(front_line) / (0.03 * height)
-            }
-        })
-}
-
-/// The front–back line from every cue that has one, each an unsigned line across `up`
-/// with a weight, averaged on the doubled angle: the torso's minor axis (`torso_line`,
-/// weighted by its flatness), each foot's direction, and the lines at right angles to
-/// the two shoulders' and the two hips' separation. A round torso (a mannequin, a
-/// stick figure) or one hidden by arms held on it no longer decides alone.
-fn front_line_of(
-    sk: &CurveSkeleton,
-    up: Vec3,
-    height: f32,
-    torso_line: Vec3,
-    torso_weight: f32,
-) -> Vec3 {
-    let e1 = up.any_orthonormal_vector();
-    let e2 = up.cross(e1);
-    let mut sum = glam::Vec2::ZERO;
-    let mut add = |line: Vec3, w: f32| {
-        let (x, y) = (line.dot(e1), line.dot(e2));
-        let l2 = x * x + y * y;
-        if l2 > 1e-12 && w > 0.0 {
-            sum += glam::Vec2::new(x * x - y * y, 2.0 * x * y) / l2 * w;
-        }
-    };
-    add(torso_line, torso_weight);
-    let flat = |v: Vec3| v - up * v.dot(up);
-    let pos = |i: usize| sk.nodes[i].position;
-    for (leg, tip) in sk.legs.iter().zip(&sk.tips[3..5]) {
-        if let Some(ankle) = ankle_of(&sk.chain_points(leg), *tip, up, height) {
-            let foot = flat(*tip - ankle);
-            if foot.length() > 0.04 * height {
-                add(foot, 1.0);
-            }
-        }
-    }
-    let starts = |c: &[Chain; 2]| Some((pos(*c[0].nodes.first()?), pos(*c[1].nodes.first()?)));
-    for (pair, min_apart) in [(starts(&sk.arms), 0.12), (starts(&sk.legs), 0.05)] {
-        if let Some((a, b)) = pair {
-            let lateral = flat(a - b);
-            if lateral.length() > min_apart * height {
-                add(up.cross(lateral), 1.0);
-            }
-        }
-    }
-    if sum.length() < 1e-6 {
-        return torso_line;
-    }
-    let angle = 0.5 * sum.y.atan2(sum.x);
-    (e1 * angle.cos() + e2 * angle.sin()).normalize_or(torso_line)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::skeleton::extract;
-
-    #[test]
-    fn a_bent_knee_votes_for_the_front_and_a_straight_leg_does_not() {
-        let v = Vec3::new;
-        let front = Vec3::Z;
-        // Kneeling: the thigh straight down, the shin back along the floor.
-        let kneel: Vec<Vec3> = (0..=20)
-            .map(|k| {
-                let t = k as f32 / 20.0;
-                if t <= 0.5 {
-                    v(0.0, 0.9 - 0.9 * t, 0.0)
-                } else {
-                    v(0.0, 0.45, -0.9 * (t - 0.5))
-                }
-            })
-            .collect();
-        let ankle = kneel[19];
-        assert!(knee_vote(&kneel, ankle, front, 1.7) > 3.0);
-        assert!(knee_vote(&kneel, ankle, -front, 1.7) < -3.0);
-        let straight: Vec<Vec3> = (0..=20)
-            .map(|k| v(0.0, 0.9 - 0.04 * k as f32, 0.001))
-            .collect();
-        assert_eq!(knee_vote(&straight, straight[18], front, 1.7), 0.0);
-    }
 
     /// A cloud of `n` points spread over `scale` around `centre` (a lattice: no rng).
     fn cloud(centre: Vec3, scale: Vec3, n: usize) -> Vec<Vec3> {

@@ -7,17 +7,19 @@
 //!    distance from the torso's deepest cell.
 //! 4. [`regions`] (§4.2 grid growth): layers → connected regions, each with its L1
 //!    median (a skeleton candidate) and area.
-//! 5. [`graph`] (labels by area, §4.3): region tree → extremities, named head, arms,
+//! 5. [`graph`] (labels by area, §4.2–4.3): region tree → extremities, named head, arms,
 //!    legs ([`graph::Topology`]); also the skeleton's own types.
 //! 6. [`refine`] (§4.3 connection rule, eqs. 3–7; §4.4 refinement): named region
 //!    chains → [`graph::CurveSkeleton`] in the body frame.
+//! 7. `facing` (beyond the paper): the skeleton → up (feet to head) and front, then the skeleton mapped
+//!    back to the input's frame and unit.
 //!
 //! Beyond the paper, for limbs that touch: [`seams`] (sheets of the surface pressed
 //! together, cut from the solid before slicing), [`contact`] (contacts seen in the
 //! region tree, cut and sliced again) and [`readings`] (the retries: the scan read again
 //! when its rig fails the self-check). The conductor that wires the stages, times them
 //! and maps the result back to the input's frame is `decompose` ([`decompose()`] for
-//! stages 1–4, [`skeletonize`] for 5–6, [`extract`] for all with the retries).
+//! stages 1–4, [`skeletonize`] for 5–7, [`extract`] for all with the retries).
 
 // The stages, in the paper's order (the declarations are kept apart so they stay so).
 pub mod normalize;
@@ -31,6 +33,9 @@ pub mod regions;
 pub mod graph;
 
 pub mod refine;
+
+// Up and front, once the skeleton is built.
+mod facing;
 
 // Beyond the paper: parting limbs that touch, and the retries.
 pub mod seams;
