@@ -104,10 +104,26 @@ pub fn extract_accepted(
     extract_parted(points, &Vec::new, params, accept)
 }
 
-/// [`extract_accepted`] with the surface's seams ([`crate::skeleton::seams`], input frame) as
-/// further readings: when the body as it is fails, the solid is cut along them, so
-/// parts that only touch are parted before it is sliced again. `seams` is called once,
-/// and only if the first reading fails.
+/// The readings, each (grid factor, peel, cut along the seams). The body as it is
+/// first; then cut along the surface's seams (parts that touch, parted where the
+/// surface says they are apart), alone and with a shallow peel that clears the wedge
+/// around a contact's rim; then finer grids; then, as a last resort, peeling the body's
+/// outer cells — a contact is shallow, a real joint deep — which costs the thin ends of
+/// limbs.
+const READINGS: [(f32, f32, bool); 7] = [
+    (1.0, 0.0, false),
+    (1.0, 0.0, true),
+    (1.0, 1.5, true),
+    (1.5, 0.0, false),
+    (2.0, 0.0, false),
+    (1.0, 1.5, false),
+    (1.0, 2.5, false),
+];
+
+/// [`extract_accepted`] with the surface's seams ([`crate::skeleton::seams`], input
+/// frame) as further readings: when the body as it is fails, the solid is cut along
+/// them, so parts that only touch are parted before it is sliced again. `seams` is
+/// called once, and only if the first reading fails.
 pub fn extract_parted(
     points: &[Vec3],
     seams: &dyn Fn() -> Vec<Seam>,
@@ -115,36 +131,13 @@ pub fn extract_parted(
     accept: &mut dyn FnMut(&SkeletonResult) -> bool,
 ) -> Result<SkeletonResult, SkeletonError> {
     let found = std::cell::OnceCell::new();
-    // The first skeleton the self-check rejected. Once there is one, the attempts after
-    // it only look for a better one: their own failures no longer refuse the scan.
-    let mut rejected: Option<SkeletonResult> = None;
-    let mut offer =
-        |mut r: SkeletonResult, reading: Reading, rejected: &mut Option<SkeletonResult>| {
-            r.reading = reading;
-            if accept(&r) {
-                return Some(r);
-            }
-            rejected.get_or_insert(r);
-            None
-        };
-    let mut first_error = None;
-    let mut fallback: Option<SkeletonResult> = None;
-    // The body as it is first; then cut along the surface's seams (parts that touch,
-    // parted where the surface says they are apart), alone and with a shallow peel that
-    // clears the wedge around a contact's rim; then finer grids; then, as a last resort,
-    // peeling the body's outer cells — a contact is shallow, a real joint deep — which
-    // costs the thin ends of limbs.
-    let readings = [
-        (1.0f32, 0.0f32, false),
-        (1.0, 0.0, true),
-        (1.0, 1.5, true),
-        (1.5, 0.0, false),
-        (2.0, 0.0, false),
-        (1.0, 1.5, false),
-        (1.0, 2.5, false),
-    ];
-
-    for (factor, peel, cut) in readings {
+    let mut attempts = Attempts {
+        accept,
+        rejected: None,
+        first_error: None,
+        fallback: None,
+    };
+    for (factor, peel, cut) in READINGS {
         let p = SkeletonParams {
             grid_cells: (params.grid_cells as f32 * factor) as usize,
             ..*params
@@ -167,91 +160,151 @@ pub fn extract_parted(
         // once: the retries are for limbs fused by contact, not for those.
         let stages = match decompose_peeled(points, seams, &p, peel) {
             Ok(s) => s,
-            Err(e) if first_error.is_none() && rejected.is_none() => return Err(e),
+            Err(e) if attempts.none_yet() => return Err(e),
             Err(_) => continue,
         };
-        // Naming the extremities is cheap and tells whether limbs may be in contact.
-        let (stages, naming) = name_extremities(stages, true, &p);
-        let stages = match naming {
-            Ok(topo) => match skeletonize_named(points, stages, topo, &p) {
-                Ok(r) => match offer(r, reading, &mut rejected) {
-                    Some(r) => return Ok(r),
-                    None => continue,
-                },
+        if let Some(r) = read_body(points, stages, &p, reading, &mut attempts)? {
+            return Ok(r);
+        }
+    }
+    attempts.finish()
+}
+
+/// What the readings found so far.
+struct Attempts<'a> {
+    /// The rig's self-check.
+    accept: &'a mut dyn FnMut(&SkeletonResult) -> bool,
+    /// The first skeleton the self-check rejected. Once there is one, the attempts after
+    /// it only look for a better one: their own failures no longer refuse the scan.
+    rejected: Option<SkeletonResult>,
+    /// The first error, reported when no reading gives a skeleton.
+    first_error: Option<SkeletonError>,
+    /// The first skeleton named without the head's width rule (see [`keep_relaxed`]).
+    fallback: Option<SkeletonResult>,
+}
+
+impl Attempts<'_> {
+    /// `r`, read as `reading`, when the self-check accepts it; else it is kept as the
+    /// first rejected, if it is.
+    fn offer(&mut self, mut r: SkeletonResult, reading: Reading) -> Option<SkeletonResult> {
+        r.reading = reading;
+        if (self.accept)(&r) {
+            return Some(r);
+        }
+        self.rejected.get_or_insert(r);
+        None
+    }
+
+    /// Whether nothing came of the readings yet: a failure now refuses the scan.
+    fn none_yet(&self) -> bool {
+        self.first_error.is_none() && self.rejected.is_none()
+    }
+
+    /// When every reading failed: the relaxed naming is the last reading; then the
+    /// first rejected skeleton; then the first error.
+    fn finish(mut self) -> Result<SkeletonResult, SkeletonError> {
+        if let Some(r) = self.fallback.take().and_then(|r| {
+            let reading = r.reading;
+            self.offer(r, reading)
+        }) {
+            return Ok(r);
+        }
+        self.rejected.ok_or_else(|| {
+            self.first_error
+                .unwrap_or_else(|| SkeletonError("no skeleton found".into()))
+        })
+    }
+}
+
+/// Names the extremities of `stages` and offers their skeleton; when they cannot be
+/// named, limbs may touch, and the body is read again with its contacts cut
+/// ([`read_cut`]). Naming is cheap and tells whether limbs may be in contact. A shape
+/// that is not a human's at the first try (wandering limbs, no thighs) is refused at
+/// once: finer grids and cuts only part limbs that touch. An accepted skeleton, if any.
+fn read_body(
+    points: &[Vec3],
+    stages: Stages,
+    params: &SkeletonParams,
+    reading: Reading,
+    attempts: &mut Attempts,
+) -> Result<Option<SkeletonResult>, SkeletonError> {
+    let (stages, naming) = name_extremities(stages, true, params);
+    let stages = match naming {
+        Ok(topo) => {
+            return Ok(match skeletonize_named(points, stages, topo, params) {
+                Ok(r) => attempts.offer(r, reading),
                 Err(e) => {
-                    first_error.get_or_insert(e);
-                    continue;
+                    attempts.first_error.get_or_insert(e);
+                    None
                 }
-            },
-            // A shape that is not a human's at the first try (wandering limbs, no
-            // thighs) is refused at once: finer grids and cuts only part limbs that
-            // touch.
-            Err(e) if e.shapeless && first_error.is_none() && rejected.is_none() => {
-                return Err(SkeletonError(e.message));
-            }
-            Err(e) => {
-                first_error.get_or_insert(SkeletonError(e.message));
-                keep_relaxed(points, &stages, &p, reading, &mut fallback);
-                stages
-            }
-        };
-        // When limbs touch, cut the contacts (up to three rounds, each on the body
-        // sliced again) and try once more.
-        let Some(solid) = cut_contacts(&stages) else {
-            continue;
-        };
-        let kept: Vec<Vec3> = stages
+            })
+        }
+        Err(e) if e.shapeless && attempts.none_yet() => return Err(SkeletonError(e.message)),
+        Err(e) => {
+            attempts.first_error.get_or_insert(SkeletonError(e.message));
+            keep_relaxed(points, &stages, params, reading, &mut attempts.fallback);
+            stages
+        }
+    };
+    Ok(read_cut(points, stages, params, reading, attempts))
+}
+
+/// The body of `stages` with its contacts cut, named and offered again (see
+/// [`cut_apart`]); an accepted skeleton, if it is.
+fn read_cut(
+    points: &[Vec3],
+    stages: Stages,
+    params: &SkeletonParams,
+    reading: Reading,
+    attempts: &mut Attempts,
+) -> Option<SkeletonResult> {
+    let stages = cut_apart(stages)?;
+    let (stages, naming) = name_extremities(stages, true, params);
+    let cut = Reading {
+        contacts_cut: true,
+        ..reading
+    };
+    match naming {
+        Ok(topo) => skeletonize_named(points, stages, topo, params)
+            .ok()
+            .and_then(|r| attempts.offer(r, cut)),
+        Err(_) => {
+            keep_relaxed(points, &stages, params, cut, &mut attempts.fallback);
+            None
+        }
+    }
+}
+
+/// When limbs touch, cut the contacts (up to three rounds, each on the body sliced
+/// again): the stages sliced after the cut, or `None` when nothing was cut or the cut
+/// lost an extremity.
+fn cut_apart(stages: Stages) -> Option<Stages> {
+    let solid = cut_contacts(&stages)?;
+    let kept: Vec<Vec3> = stages
+        .leaves
+        .iter()
+        .map(|&l| stages.regions[l].centre)
+        .collect();
+    let mut stages = stages;
+    let mut solid = Some(solid);
+    // Each round cuts what the previous slicing still shows touching.
+    for _round in 0..3 {
+        let Some(s) = solid.take() else { break };
+        if reslice(&mut stages, s).is_err() {
+            break;
+        }
+        solid = cut_contacts(&stages);
+    }
+    // A cut separates what touched; it must not lose an extremity that was there
+    // before (a cut through an arm can leave a stub that outranks the head).
+    let near = 0.06 * stages.extent;
+    let all_kept = kept.iter().all(|k| {
+        stages
             .leaves
             .iter()
-            .map(|&l| stages.regions[l].centre)
-            .collect();
-        let mut stages = stages;
-        let mut solid = Some(solid);
-        // Each round cuts what the previous slicing still shows touching.
-        for _round in 0..3 {
-            let Some(s) = solid.take() else { break };
-            if reslice(&mut stages, s).is_err() {
-                break;
-            }
-            solid = cut_contacts(&stages);
-        }
-        // A cut separates what touched; it must not lose an extremity that was there
-        // before (a cut through an arm can leave a stub that outranks the head).
-        let near = 0.06 * stages.extent;
-        let all_kept = kept.iter().all(|k| {
-            stages
-                .leaves
-                .iter()
-                .any(|&l| (stages.regions[l].centre - *k).length() <= near)
-        });
-        if !all_kept {
-            continue;
-        }
-        let (stages, naming) = name_extremities(stages, true, &p);
-        let cut = Reading {
-            contacts_cut: true,
-            ..reading
-        };
-        match naming {
-            Ok(topo) => {
-                if let Some(r) = skeletonize_named(points, stages, topo, &p)
-                    .ok()
-                    .and_then(|r| offer(r, cut, &mut rejected))
-                {
-                    return Ok(r);
-                }
-            }
-            Err(_) => keep_relaxed(points, &stages, &p, cut, &mut fallback),
-        }
-    }
-    // The relaxed naming is the last reading; then the first rejected skeleton.
-    if let Some(r) = fallback.and_then(|r| {
-        let reading = r.reading;
-        offer(r, reading, &mut rejected)
-    }) {
-        return Ok(r);
-    }
-    rejected.ok_or_else(|| first_error.unwrap_or_else(|| SkeletonError("no skeleton found".into())))
+            .any(|&l| (stages.regions[l].centre - *k).length() <= near)
+    });
+    all_kept.then_some(stages)
 }
 
 /// Keeps the skeleton of `stages` named without the head's width rule, when no other
