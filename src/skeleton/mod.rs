@@ -3,8 +3,8 @@
 //!
 //! 1. [`normalize`] (§4.1): points → PCA main trend, oriented box, body frame.
 //! 2. [`voxel`]: points in the body frame → grid, surface occupancy, solid, depth.
-//! 3. [`slice`] (§4.2, eq. 2): solid → layers of thickness h along the geodesic
-//!    distance from the torso's deepest cell.
+//! 3. [`slice`](mod@slice) (§4.2, eq. 2): solid → layers of thickness h along the
+//!    geodesic distance from the torso's deepest cell.
 //! 4. [`regions`] (§4.2 grid growth): layers → connected regions, each with its L1
 //!    median (a skeleton candidate) and area.
 //! 5. [`graph`] (labels by area, §4.2–4.3): region tree → extremities, named head, arms,
