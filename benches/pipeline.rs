@@ -90,13 +90,13 @@ fn main() {
     println!("| scan to skeleton | {:.1} ms |", t * 1e3);
     let (t, rig) = best_of(20, || {
         let (up, front, h) = pipeline::body_frame(&pts, &sk, None, None);
-        slicerig::humanoid::build_rig(&sk.skeleton, up, front, h)
+        slicerig::rig::build_rig(&sk.skeleton, up, front, h)
     });
     println!(
         "| skeleton to rig (joints, frame, stature) | {:.2} ms |",
         t * 1e3
     );
-    let (t, _) = best_of(5, || slicerig::skin::skin_weights(&mesh, &rig));
+    let (t, _) = best_of(5, || slicerig::rig::skin::skin_weights(&mesh, &rig));
     println!(
         "| skin weights, 13k-vertex mesh (bone heat) | {:.1} ms |",
         t * 1e3
@@ -105,10 +105,10 @@ fn main() {
         positions: cloud.clone(),
         triangles: Vec::new(),
     };
-    let (t, _) = best_of(3, || slicerig::skin::skin_weights(&dense, &rig));
+    let (t, _) = best_of(3, || slicerig::rig::skin::skin_weights(&dense, &rig));
     println!("| skin weights, 1M-point cloud | {:.1} ms |", t * 1e3);
     let big = subdivide(&subdivide(&mesh));
-    let (t, _) = best_of(3, || slicerig::skin::skin_weights(&big, &rig));
+    let (t, _) = best_of(3, || slicerig::rig::skin::skin_weights(&big, &rig));
     println!(
         "| skin weights, {}-vertex mesh (the sample subdivided twice) | {:.1} ms |",
         big.positions.len(),
@@ -127,7 +127,7 @@ fn main() {
     );
     let opts = RigOptions {
         params,
-        naming: slicerig::humanoid::Naming::Vrm,
+        naming: slicerig::rig::Naming::Vrm,
         frame: OutFrame::Gltf,
         up: None,
         front: None,

@@ -1,14 +1,15 @@
 //! The command-line jobs as library calls: scan file in, skeleton or rig out.
 
-use crate::check::{self, RigCheck};
 use crate::error::{Error, Result};
 use crate::export::{self, ExportJoint, ExportScene};
 use crate::geometry::Geometry;
-use crate::humanoid::{self, Naming, Rig};
-use crate::normalize::{self, BodyFrame};
-use crate::seams::{self, Seam, SurfaceGraph};
+use crate::io;
+use crate::rig::check::{self, RigCheck};
+use crate::rig::skin;
+use crate::rig::{self, Naming, Rig};
+use crate::skeleton::normalize::{self, BodyFrame};
+use crate::skeleton::seams::{self, Seam, SurfaceGraph};
 use crate::skeleton::{self, SkeletonParams, SkeletonResult};
-use crate::{io, skin};
 use glam::{Mat3, Vec3};
 use std::path::Path;
 
@@ -52,7 +53,7 @@ pub fn slicing_points(g: &Geometry) -> Vec<Vec3> {
     g.positions.clone()
 }
 
-/// Where the surface's sheets touch ([`crate::seams`]): found on a mesh from its own
+/// Where the surface's sheets touch ([`crate::skeleton::seams`]): found on a mesh from its own
 /// edges. A cloud has none to go by (its neighbours bridge every crease between two
 /// touching parts; see the README on what was tried).
 pub fn surface_seams(g: &Geometry, pts: &[Vec3]) -> Vec<Seam> {
@@ -183,13 +184,13 @@ pub fn body_frame(
             .fold(tip.dot(u), f32::max);
         top - floor
     };
-    let mut h = humanoid::stature(&sk.skeleton, head_top(u));
+    let mut h = rig::stature(&sk.skeleton, head_top(u));
     if up.is_none() {
-        let first = humanoid::build_rig(&sk.skeleton, u, f, h);
-        if let Some(better) = humanoid::rig_up(&first) {
+        let first = rig::build_rig(&sk.skeleton, u, f, h);
+        if let Some(better) = rig::rig_up(&first) {
             u = better;
             f = flat(front.unwrap_or(f), u);
-            h = humanoid::stature(&sk.skeleton, head_top(u));
+            h = rig::stature(&sk.skeleton, head_top(u));
         }
     }
     (u, f, h)
@@ -219,10 +220,10 @@ fn assemble(
         None => (sk.front - up * sk.front.dot(up)).normalize_or(up.any_orthonormal_vector()),
     };
     let (up, front, stature) = body_frame(pts, sk, opts.up.map(|_| up), opts.front.map(|_| front));
-    let mut rig = humanoid::build_rig(&sk.skeleton, up, front, stature);
+    let mut rig = rig::build_rig(&sk.skeleton, up, front, stature);
     // Joints placed by proportion along a limb's axis can overshoot on a shape that is
     // barely human; no joint of a person lies outside the scan's bounds.
-    let (lo, hi) = crate::normalize::oriented_bounds(&geometry.positions);
+    let (lo, hi) = crate::skeleton::normalize::oriented_bounds(&geometry.positions);
     for j in &mut rig.joints {
         j.position = j.position.clamp(lo, hi);
         j.tail = j.tail.clamp(lo, hi);
@@ -232,14 +233,14 @@ fn assemble(
         grid: &sk.stages.grid,
         depth: &sk.stages.depth,
     };
-    humanoid::settle_middle_joints(
+    rig::settle_middle_joints(
         &mut rig,
         &sk.skeleton,
         |p| body.outside_distance(p, 0.2 * stature),
         0.01 * stature,
     );
-    humanoid::ankles_above_the_heels(&mut rig, pts);
-    humanoid::knees_mid_depth(&mut rig, pts);
+    rig::ankles_above_the_heels(&mut rig, pts);
+    rig::knees_mid_depth(&mut rig, pts);
     let evidence = check::Evidence {
         skeleton: &sk.skeleton,
         body,

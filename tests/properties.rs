@@ -7,8 +7,8 @@
 use glam::{EulerRot, Quat, Vec3};
 use proptest::prelude::*;
 use proptest::strategy::ValueTree;
-use slicerig::humanoid::Bone;
 use slicerig::pipeline::{self, OutFrame, RigOptions};
+use slicerig::rig::Bone;
 use slicerig::skeleton::{self, SkeletonParams};
 use std::path::PathBuf;
 
@@ -363,7 +363,7 @@ fn check(pts: &[Vec3], tag: &str) -> Result<bool, TestCaseError> {
     write_ply(&path, pts);
     let opts = RigOptions {
         params,
-        naming: slicerig::humanoid::Naming::Vrm,
+        naming: slicerig::rig::Naming::Vrm,
         frame: OutFrame::Input,
         up: None,
         front: None,
@@ -457,7 +457,7 @@ fn rigged_right(h: &Human, place: &Placement, tag: &str) -> Result<bool, TestCas
     write_ply(&path, &pts);
     let opts = RigOptions {
         params: SkeletonParams::default(),
-        naming: slicerig::humanoid::Naming::Vrm,
+        naming: slicerig::rig::Naming::Vrm,
         frame: OutFrame::Input,
         up: None,
         front: None,
@@ -551,7 +551,7 @@ fn most_stick_humans_are_rigged() {
 }
 
 /// A raised arm pressed against the side of the head fuses with it in the solid: the
-/// plain slicing finds no head. The contact is cut (`slicerig::contact`) and the head
+/// plain slicing finds no head. The contact is cut (`slicerig::skeleton::contact`) and the head
 /// comes out as its own extremity.
 #[test]
 fn raised_arm_against_the_head_is_cut_apart() {

@@ -3,13 +3,13 @@
 mod common;
 use common::*;
 use glam::{Mat4, Quat, Vec3};
-use slicerig::humanoid::Bone;
 use slicerig::pipeline::{rig_file, OutFrame, RigOptions};
+use slicerig::rig::Bone;
 
 fn options() -> RigOptions {
     RigOptions {
         params: Default::default(),
-        naming: slicerig::humanoid::Naming::Vrm,
+        naming: slicerig::rig::Naming::Vrm,
         frame: OutFrame::Input,
         up: None,
         front: None,
@@ -18,7 +18,7 @@ fn options() -> RigOptions {
 }
 
 /// Is `j` the joint `root` or below it?
-fn below(rig: &slicerig::humanoid::Rig, mut j: usize, root: usize) -> bool {
+fn below(rig: &slicerig::rig::Rig, mut j: usize, root: usize) -> bool {
     loop {
         if j == root {
             return true;

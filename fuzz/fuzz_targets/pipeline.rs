@@ -31,7 +31,7 @@ fuzz_target!(|data: &[u8]| {
     if let Ok(r) = skeleton::extract(&points, &params) {
         assert!(r.up.is_finite() && r.front.is_finite());
         let (up, front, height) = slicerig::pipeline::body_frame(&points, &r, None, None);
-        let rig = slicerig::humanoid::build_rig(&r.skeleton, up, front, height);
+        let rig = slicerig::rig::build_rig(&r.skeleton, up, front, height);
         for j in &rig.joints {
             assert!(j.position.is_finite(), "joint {:?} not finite", j.bone);
         }

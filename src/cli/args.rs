@@ -4,8 +4,8 @@
 use clap::{Args, ValueEnum};
 use glam::Vec3;
 use slicerig::error::{Error, Result};
-use slicerig::humanoid::Naming;
 use slicerig::pipeline::{OutFrame, RigOptions};
+use slicerig::rig::Naming;
 use slicerig::skeleton::SkeletonParams;
 use std::path::{Path, PathBuf};
 

@@ -16,7 +16,7 @@ pub fn inspect_cmd(input: &Path, json: bool, params: &ParamArgs) -> Result<()> {
     // As `rig` does with no --up/--front, weights aside.
     let opts = pipeline::RigOptions {
         params: params.params(),
-        naming: slicerig::humanoid::Naming::Vrm,
+        naming: slicerig::rig::Naming::Vrm,
         frame: pipeline::OutFrame::Input,
         up: None,
         front: None,
@@ -75,7 +75,7 @@ fn describe_json(
     };
     let (sk, rig, stature) = (&r.skeleton, &r.rig, r.stature);
     let chains = &sk.skeleton;
-    let n = |c: &slicerig::graph::Chain| c.nodes.len();
+    let n = |c: &slicerig::skeleton::graph::Chain| c.nodes.len();
     let obj = v
         .as_object_mut()
         .ok_or_else(|| Error::Internal("json".into()))?;

@@ -6,8 +6,8 @@ use glam::Vec3;
 use slicerig::debug::{render_views, Scene, PICTURE_SIZE};
 use slicerig::error::Error;
 use slicerig::geometry::Geometry;
-use slicerig::normalize::{self, BodyFrame};
 use slicerig::pipeline;
+use slicerig::skeleton::normalize::{self, BodyFrame};
 use std::path::Path;
 
 /// The picture of a scan refused before its decomposition (two bodies, a surface too

@@ -2,8 +2,8 @@
 //! per body part.
 
 use super::raster::Rgb;
-use crate::graph::Part;
-use crate::humanoid::Bone;
+use crate::rig::Bone;
+use crate::skeleton::graph::Part;
 
 /// A distinct colour for index `i` (for regions/parts), readable on white.
 ///

@@ -4,8 +4,8 @@
 use super::palette::{bone_colour, side_legend};
 use super::raster::{Canvas, WHITE};
 use super::views::{draw_legend, PICTURE_SIZE};
-use crate::graph::CurveSkeleton;
-use crate::humanoid::{Bone, Naming, Polyline, Rig};
+use crate::rig::{Bone, Naming, Polyline, Rig};
+use crate::skeleton::graph::CurveSkeleton;
 use glam::Vec3;
 use std::path::Path;
 
@@ -22,7 +22,7 @@ pub fn write_profiles(
     rig: &Rig,
     naming: &Naming,
 ) -> std::io::Result<()> {
-    use crate::humanoid::Bone::*;
+    use crate::rig::Bone::*;
     std::fs::create_dir_all(dir)?;
     let (width, height) = PICTURE_SIZE;
     let (pw, ph) = (width / 2, (height - TITLE_H) / 2);

@@ -4,7 +4,7 @@ use super::palette::{bone_colour, palette, part_colour, side_legend, Side};
 use super::raster::Rgb;
 use super::scene::Scene;
 use super::views::{render_views, PICTURE_SIZE};
-use crate::graph::{Chain, CurveSkeleton};
+use crate::skeleton::graph::{Chain, CurveSkeleton};
 use crate::skeleton::{SkeletonResult, Stages};
 use glam::Vec3;
 use std::path::Path;
@@ -155,7 +155,7 @@ fn initial(r: &Stages, sample: &[Vec3]) -> Scene {
 pub fn write_failed_stages(
     dir: &Path,
     points: &[Vec3],
-    seams: &[crate::seams::Seam],
+    seams: &[crate::skeleton::seams::Seam],
     params: &crate::skeleton::SkeletonParams,
 ) -> std::io::Result<bool> {
     let Ok(st) = crate::skeleton::decompose(points, seams, params) else {
@@ -236,8 +236,8 @@ fn sides(sk: &CurveSkeleton, pair: &[Chain; 2], up: Vec3, front: Vec3) -> [Side;
 pub fn write_rig(
     dir: &Path,
     points: &[Vec3],
-    rig: &crate::humanoid::Rig,
-    naming: &crate::humanoid::Naming,
+    rig: &crate::rig::Rig,
+    naming: &crate::rig::Naming,
 ) -> std::io::Result<()> {
     std::fs::create_dir_all(dir)?;
     let mut s = Scene {

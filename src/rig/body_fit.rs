@@ -3,7 +3,7 @@
 //! elbows and knees outside the body brought back in.
 
 use super::joints::{Bone, Rig};
-use crate::graph::CurveSkeleton;
+use crate::skeleton::graph::CurveSkeleton;
 use glam::{Quat, Vec3};
 
 /// The ankle above the heel: between the malleoli, 4.2 % of the height above where the

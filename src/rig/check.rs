@@ -8,9 +8,9 @@
 //! joint placed by proportion on the wrong limb still fails.
 
 use super::{Bone, Polyline, Rig};
-use crate::graph::{Chain, CurveSkeleton};
-use crate::normalize::BodyFrame;
-use crate::voxel::Grid;
+use crate::skeleton::graph::{Chain, CurveSkeleton};
+use crate::skeleton::normalize::BodyFrame;
+use crate::skeleton::voxel::Grid;
 use glam::{IVec3, Vec3};
 
 /// The body's solid, for inside tests in the input frame.
@@ -586,7 +586,7 @@ mod tests {
         let mut sk = crate::rig::stick::stick_skeleton(&free);
         // Thighs thicker than arms, as on a person.
         for n in &mut sk.nodes {
-            if n.part == crate::graph::Part::Leg {
+            if n.part == crate::skeleton::graph::Part::Leg {
                 n.radius = 0.07;
             }
         }

@@ -8,7 +8,7 @@
 
 use super::joints::{link_parents, Bone, Joint, Rig};
 use super::polyline::{chain_polyline, closest_on, Polyline};
-use crate::graph::{Chain, CurveSkeleton};
+use crate::skeleton::graph::{Chain, CurveSkeleton};
 use glam::Vec3;
 
 /// Proportions of an adult body as fractions of standing height, measured from the
@@ -270,7 +270,7 @@ fn elbow_corner(pl: &Polyline, s_end: f32, h: f32) -> Option<(f32, Vec3)> {
         let pts: Vec<Vec3> = (0..=8)
             .map(|k| pl.at(s_end + (lo + (hi - lo) * k as f32 / 8.0) * h))
             .collect();
-        let fit = crate::normalize::pca(&pts);
+        let fit = crate::skeleton::normalize::pca(&pts);
         let u = fit.axes[0];
         (u.is_finite() && fit.eigenvalues[0] > 0.0).then_some((fit.mean, u))
     };
@@ -432,7 +432,7 @@ fn on_lower_axis(pl: &Polyline, s_end: f32, h: f32) -> Vec3 {
     let shin: Vec<Vec3> = (0..=8)
         .map(|k| pl.at(s_end + (0.04 + 0.0125 * k as f32) * h))
         .collect();
-    let axis = crate::normalize::pca(&shin);
+    let axis = crate::skeleton::normalize::pca(&shin);
     let (c, u) = (axis.mean, axis.axes[0]);
     if !u.is_finite() || axis.eigenvalues[0] <= 0.0 {
         return at;

@@ -6,6 +6,7 @@
 //!   heels, elbows and knees brought back inside).
 //! - [`check`]: the self-check every rig passes before anything is written, or the
 //!   reason it is refused.
+//! - [`skin`]: weights by bone heat over the surface, for the skinned mesh.
 //! - [`joints`] and [`polyline`]: the bones and their names per preset; chains as
 //!   arc-length polylines.
 
@@ -14,6 +15,7 @@ pub mod check;
 pub mod humanoid;
 pub mod joints;
 pub(crate) mod polyline;
+pub mod skin;
 #[cfg(test)]
 pub(crate) mod stick;
 

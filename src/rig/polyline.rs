@@ -1,7 +1,7 @@
 //! Skeleton chains as polylines with arc-length lookups: where along a limb a joint
 //! sits, where it bends, which point of the torso line is nearest.
 
-use crate::graph::{Chain, CurveSkeleton};
+use crate::skeleton::graph::{Chain, CurveSkeleton};
 use glam::Vec3;
 
 /// A polyline with arc-length lookups.

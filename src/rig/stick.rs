@@ -1,12 +1,12 @@
 //! Test support: a stick-figure curve skeleton for the rig's unit tests.
 
-use crate::graph::{Chain, CurveSkeleton};
+use crate::skeleton::graph::{Chain, CurveSkeleton};
 use glam::Vec3;
 
 /// A standing stick skeleton 1.8 tall (y up, z front, +x left). `left_arm` is the
 /// left arm's line from the torso out; the right arm hangs free.
 pub(crate) fn stick_skeleton(left_arm: &[Vec3]) -> CurveSkeleton {
-    use crate::graph::{Part, SkeletonNode};
+    use crate::skeleton::graph::{Part, SkeletonNode};
     let mut nodes: Vec<SkeletonNode> = Vec::new();
     // Points every 3 cm along a polyline, as new nodes after `start` (a node).
     let mut line = |start: Option<usize>, pts: &[Vec3], part: Part| -> Vec<usize> {

@@ -55,7 +55,7 @@ mod transfer;
 mod visibility;
 
 use crate::geometry::Geometry;
-use crate::humanoid::Rig;
+use crate::rig::Rig;
 use bones::Bones;
 use domain::{mesh_domain, proxy_domain};
 use glam::Vec3;
@@ -124,7 +124,7 @@ pub fn skin_weights(geometry: &Geometry, rig: &Rig) -> Weights {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::humanoid::{Bone, Joint};
+    use crate::rig::{Bone, Joint};
     use glam::{Mat3, Quat};
 
     #[test]
@@ -231,7 +231,7 @@ mod tests {
             put(ft, v(0.1 * s, 0.08, 0.0), v(0.1 * s, 0.04, 0.13));
             put(to, v(0.1 * s, 0.04, 0.13), v(0.1 * s, 0.04, 0.2));
         }
-        crate::humanoid::link_parents(&mut joints);
+        crate::rig::link_parents(&mut joints);
         let rig = Rig {
             joints,
             up: Vec3::Y,

@@ -5,7 +5,7 @@
 use super::bones::{Bones, MAX_JOINTS};
 use super::{bounds, positive};
 use crate::geometry::Geometry;
-use crate::voxel::{self, Grid};
+use crate::skeleton::voxel::{self, Grid};
 use glam::Vec3;
 
 /// Nearest bones tried for visibility before falling back to the nearest one.

@@ -3,7 +3,7 @@
 //! between whose points heat may flow. In: the [`Rig`]; out: [`Bones`].
 
 use super::closest_on_segment;
-use crate::humanoid::{Bone, Joint, Rig};
+use crate::rig::{Bone, Joint, Rig};
 use glam::Vec3;
 
 /// Joints beyond this many are ignored (a humanoid rig has 21).
