@@ -28,7 +28,8 @@ fuzz_target!(|data: &[u8]| {
             .collect()
     };
     let params = SkeletonParams::default();
-    if let Ok(r) = skeleton::extract(&points, &params) {
+    // A cloud has no mesh seams to cut along.
+    if let Ok(r) = skeleton::extract(&points, &[], &params) {
         assert!(r.up.is_finite() && r.front.is_finite());
         let (up, front, height) = slicerig::pipeline::body_frame(&points, &r, None, None);
         let rig = slicerig::rig::build_rig(&r.skeleton, up, front, height);

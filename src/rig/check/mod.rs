@@ -7,11 +7,14 @@
 //! solid comes from the points, the chain lengths and radii from the skeleton, so a
 //! joint placed by proportion on the wrong limb still fails.
 
-use super::{Bone, Polyline, Rig};
+use super::{Bone, Rig};
 use crate::skeleton::graph::{Chain, CurveSkeleton};
 use crate::skeleton::normalize::BodyFrame;
 use crate::skeleton::voxel::Grid;
 use glam::{IVec3, Vec3};
+
+mod limbs;
+use limbs::{arms_hang_check, bend_checks, limb_checks};
 
 /// The body's solid, for inside tests in the input frame.
 #[derive(Clone, Copy)]
@@ -321,77 +324,6 @@ fn spine_checks(rig: &Rig) -> Vec<Check> {
     ]
 }
 
-/// Limbs by the skeleton's own lengths and widths, not the joints placed from them.
-fn limb_checks(sk: &CurveSkeleton) -> Vec<Check> {
-    let leg_len = |i: usize| sk.chain_length(&sk.legs[i], sk.tips[3 + i]);
-    let [a0, a1] = sk.arm_lengths();
-    let (l0, l1) = (leg_len(0), leg_len(1));
-    let longer_leg = l0.max(l1).max(f32::MIN_POSITIVE);
-    let legs_alike = l0.min(l1) / longer_leg;
-    let arms_to_legs = a0.max(a1) / longer_leg;
-    let shorter_arm = a0.min(a1) / longer_leg;
-    // The torso, crotch to neck, is shorter than a leg (0.41–0.90 of the longer leg on
-    // every right rig here); a quadruped's body is longer than its legs.
-    let neck_end = sk
-        .chain_points(&sk.head)
-        .first()
-        .copied()
-        .unwrap_or(sk.tips[0]);
-    let torso_to_legs = sk.chain_length(&sk.torso, neck_end) / longer_leg;
-    let thick = (root_radius(sk, &sk.legs[0]) + root_radius(sk, &sk.legs[1]))
-        / (root_radius(sk, &sk.arms[0]) + root_radius(sk, &sk.arms[1])).max(f32::MIN_POSITIVE);
-    vec![
-        // Legs are alike within a few per cent; their chains, read through bent knees
-        // and over feet, 0.70–1.00 on right rigs. A chain that lost its thigh to the
-        // torso or its shin to the other leg measures 0.26–0.63.
-        at_least(
-            "legs_alike",
-            legs_alike,
-            0.65,
-            0.9,
-            format!("the shorter leg {:.0} % of the longer", 100.0 * legs_alike),
-        ),
-        at_most(
-            "arms_shorter_than_legs",
-            arms_to_legs,
-            1.4,
-            0.95,
-            format!(
-                "the longer arm {:.0} % of the longer leg",
-                100.0 * arms_to_legs
-            ),
-        ),
-        // An arm runs from the torso to the fingertips: 0.515–1.07 of the longer leg
-        // on the right rigs here (one 5,000-point scan's 0.45 is refused); a chain that
-        // stops at the elbow or the wrist (its hand fused to a hip or a thigh and cut
-        // away) measures 0.25–0.49.
-        at_least(
-            "arms_reach_the_hands",
-            shorter_arm,
-            0.5,
-            0.7,
-            format!(
-                "the shorter arm {:.0} % of the longer leg",
-                100.0 * shorter_arm
-            ),
-        ),
-        at_most(
-            "torso_shorter_than_legs",
-            torso_to_legs,
-            1.0,
-            0.7,
-            format!("the torso {:.0} % of the longer leg", 100.0 * torso_to_legs),
-        ),
-        at_least(
-            "thighs_thicker_than_arms",
-            thick,
-            1.0,
-            1.4,
-            format!("thighs {:.2}× as thick as the upper arms", thick),
-        ),
-    ]
-}
-
 /// With `--up` given, the head is at its top end.
 fn head_up_check(rig: &Rig, up: Vec3) -> Check {
     let (h, pos) = height_and_pos(rig);
@@ -428,131 +360,6 @@ fn density_check(ev: &Evidence) -> Check {
         3.0,
         format!("{density:.1} points per surface cell (confidence only)"),
     )
-}
-
-/// An arm whose chain leaves the torso low — below the chest's middle — hangs down from
-/// there: an arm resting against the side joins the torso low and runs down to the
-/// hand. A hand resting on a hip or a thigh joins the arm to the body at the hand, and
-/// the slices then reach the arm from the hand: its chain leaves the waist and climbs to
-/// the elbow, where the hand gets placed. Measured: how far the higher such arm's end
-/// rises above where its chain leaves the torso, in height.
-fn arms_hang_check(sk: &CurveSkeleton, rig: &Rig) -> Check {
-    let h = rig.height.max(f32::MIN_POSITIVE);
-    let torso = Polyline::new(sk.chain_points(&sk.torso));
-    let total = torso.length().max(f32::MIN_POSITIVE);
-    let mut rise = f32::NEG_INFINITY;
-    for (i, arm) in sk.arms.iter().enumerate() {
-        let Some(&first) = arm.nodes.first() else {
-            continue;
-        };
-        let start = sk.nodes[first].position;
-        // Where along the torso (0 pelvis, 1 neck) the chain leaves it.
-        let at = torso
-            .arc_at_nearest_vertex(start)
-            .map_or(1.0, |s| s / total);
-        if at < 0.5 {
-            rise = rise.max((sk.tips[1 + i] - start).dot(rig.up) / h);
-        }
-    }
-    let low = rise.is_finite();
-    // Both arms leave the chest: nothing to measure, scored as a hanging arm.
-    let rise = if low { rise } else { -0.1 };
-    // The limit leaves room for an arm held forward whose chain joins the torso low (a
-    // walking arm: up to 6 % above on the dev scans); a climb to the elbow is 17–28 %.
-    at_most(
-        "arms_hang_from_a_low_start",
-        rise,
-        0.1,
-        -0.1,
-        if low {
-            format!(
-                "an arm leaving the lower torso ends {:.0} % of height {} where it leaves it",
-                100.0 * rise.abs(),
-                if rise > 0.0 { "above" } else { "below" }
-            )
-        } else {
-            "both arms leave the upper torso".to_string()
-        },
-    )
-}
-
-/// The interior angle (degrees) at a limb's middle joint `b` between `a` and `c`, and
-/// its upper bone's length over its lower bone's.
-fn limb_shape(a: Vec3, b: Vec3, c: Vec3) -> (f32, f32) {
-    let (upper, lower) = (a - b, c - b);
-    let cos = upper.normalize_or_zero().dot(lower.normalize_or_zero());
-    let angle = cos.clamp(-1.0, 1.0).acos().to_degrees();
-    (
-        angle,
-        upper.length() / lower.length().max(f32::MIN_POSITIVE),
-    )
-}
-
-/// How the limbs bend at the elbows and knees.
-///
-/// A hanging upper arm whose forearm folds back up, closer than 60° to it, is what a
-/// hand resting on a hip looks like when the slices reach the arm from the hand: the
-/// "hand" placed at the elbow (29–59° on such rigs here). Right rigs measure 89° or
-/// more on every set here, hands on the head included (their upper arms do not
-/// hang); a person holding a phone to the ear would be refused with this check's
-/// name. An upper arm is about as long as its forearm (0.57–1.43× on right rigs here); an
-/// elbow slid down the forearm or up into the shoulder makes one twice the other. A
-/// thigh is about as long as the shin (0.73–1.29 on right rigs); a knee placed
-/// down the shin makes it 1.45–2.1.
-fn bend_checks(rig: &Rig) -> Vec<Check> {
-    let (h, pos) = height_and_pos(rig);
-    let shape = |[a, b, c]: [Bone; 3]| limb_shape(pos(a), pos(b), pos(c));
-    let mut fold = 180.0f32;
-    for arm in [
-        [Bone::LeftUpperArm, Bone::LeftLowerArm, Bone::LeftHand],
-        [Bone::RightUpperArm, Bone::RightLowerArm, Bone::RightHand],
-    ] {
-        let upper = pos(arm[1]) - pos(arm[0]);
-        // Hanging: the elbow below the shoulder by more than half the bone.
-        if upper.dot(rig.up) < -0.5 * upper.length() && upper.length() > 0.02 * h {
-            fold = fold.min(shape(arm).0);
-        }
-    }
-    let thigh = [
-        [Bone::LeftUpperLeg, Bone::LeftLowerLeg, Bone::LeftFoot],
-        [Bone::RightUpperLeg, Bone::RightLowerLeg, Bone::RightFoot],
-    ]
-    .map(|leg| shape(leg).1)
-    .into_iter()
-    .fold(0.0f32, f32::max);
-    // The upper arm over the forearm, the one furthest from 1 (as a factor either way).
-    let arm_ratio = [
-        [Bone::LeftUpperArm, Bone::LeftLowerArm, Bone::LeftHand],
-        [Bone::RightUpperArm, Bone::RightLowerArm, Bone::RightHand],
-    ]
-    .map(|arm| shape(arm).1)
-    .into_iter()
-    .max_by(|a, b| a.ln().abs().total_cmp(&b.ln().abs()))
-    .unwrap_or(1.0);
-    let arm_factor = arm_ratio.ln().abs().exp();
-    vec![
-        at_most(
-            "upper_arms_as_long_as_forearms",
-            arm_factor,
-            2.0,
-            1.65,
-            format!("an upper arm {arm_ratio:.2}× its forearm"),
-        ),
-        at_least(
-            "forearms_not_folded_on_hanging_arms",
-            fold,
-            60.0,
-            90.0,
-            format!("a hanging arm's elbow bent to {fold:.0}°"),
-        ),
-        at_most(
-            "thighs_as_long_as_shins",
-            thigh,
-            1.4,
-            1.1,
-            format!("a thigh {thigh:.2}× its shin"),
-        ),
-    ]
 }
 
 #[cfg(test)]
