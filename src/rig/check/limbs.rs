@@ -143,7 +143,10 @@ fn limb_shape(a: Vec3, b: Vec3, c: Vec3) -> (f32, f32) {
 /// more on every set here, hands on the head included (their upper arms do not
 /// hang); a person holding a phone to the ear would be refused with this check's
 /// name. An upper arm is about as long as its forearm (0.57–1.43× on right rigs here); an
-/// elbow slid down the forearm or up into the shoulder makes one twice the other. A
+/// elbow slid down the forearm or up into the shoulder makes one twice the other. The
+/// two together reach at least 15.5 % of the height (29 % by the proportions; 17.7 %
+/// or more on 136 right rigs, hands on the head included): hands on the head or arms
+/// pressed to the sides whose chains end early give 11–14 %, the hand 11–16 % off. A
 /// thigh is about as long as the shin (0.73–1.29 on right rigs); a knee placed
 /// down the shin makes it 1.45–2.1.
 pub(super) fn bend_checks(rig: &Rig) -> Vec<Check> {
@@ -177,7 +180,25 @@ pub(super) fn bend_checks(rig: &Rig) -> Vec<Check> {
     .max_by(|a, b| a.ln().abs().total_cmp(&b.ln().abs()))
     .unwrap_or(1.0);
     let arm_factor = arm_ratio.ln().abs().exp();
+    // Each arm's upper arm and forearm together, over the height.
+    let arm_bones = [
+        [Bone::LeftUpperArm, Bone::LeftLowerArm, Bone::LeftHand],
+        [Bone::RightUpperArm, Bone::RightLowerArm, Bone::RightHand],
+    ]
+    .map(|[a, b, c]| ((pos(a) - pos(b)).length() + (pos(c) - pos(b)).length()) / h)
+    .into_iter()
+    .fold(f32::INFINITY, f32::min);
     vec![
+        at_least(
+            "arm_bones_long_enough",
+            arm_bones,
+            0.155,
+            0.2,
+            format!(
+                "an arm's upper arm and forearm {:.0} % of the height",
+                100.0 * arm_bones
+            ),
+        ),
         at_most(
             "upper_arms_as_long_as_forearms",
             arm_factor,

@@ -486,7 +486,7 @@ mod tests {
     }
 
     #[test]
-    fn a_folded_forearm_a_slid_elbow_and_a_knee_down_the_shin_fail() {
+    fn a_folded_forearm_a_slid_elbow_a_short_arm_and_a_knee_down_the_shin_fail() {
         let (_, _, _, rig) = stick_body();
         let bends = |r: &Rig| {
             bend_checks(r)
@@ -526,6 +526,12 @@ mod tests {
             slid.joints[e].position = ps.lerp(ph, t);
             assert_eq!(bends(&slid), ["upper_arms_as_long_as_forearms"], "{t}");
         }
+        // An arm folded into half its length (a loop closed on the head, read short).
+        let mut short = rig.clone();
+        for b in [e, hd] {
+            short.joints[b].position = ps.lerp(rig.joints[b].position, 0.45);
+        }
+        assert_eq!(bends(&short), ["arm_bones_long_enough"]);
     }
 
     #[test]
