@@ -18,6 +18,75 @@ impl Geometry {
     }
 }
 
+/// What a scan says about its look, beside its shape: kept for the output glb, never used
+/// by the rig. A separate struct (not fields of [`Geometry`]) so every stage that only
+/// needs the shape is untouched.
+#[derive(Clone, Debug, Default)]
+pub struct Appearance {
+    /// Linear RGBA per vertex (same order and count as the positions).
+    pub colors: Option<Vec<[f32; 4]>>,
+    /// Texture coordinates in glTF's convention (v grows downwards from the image's top).
+    pub uvs: Vec<[f32; 2]>,
+    /// Per triangle, the index into `uvs` of each corner; empty when the scan has no UVs,
+    /// otherwise as long as the triangles.
+    pub uv_triangles: Vec<[u32; 3]>,
+    pub materials: Vec<Material>,
+    /// Per triangle, its index into `materials`; empty means every triangle uses material 0.
+    pub triangle_material: Vec<u32>,
+    /// One line each, for stderr: things of the look that could not be kept.
+    pub warnings: Vec<String>,
+}
+
+impl Appearance {
+    pub fn has_uvs(&self) -> bool {
+        !self.uv_triangles.is_empty()
+    }
+
+    /// Nothing to keep: no colours, UVs or materials.
+    pub fn is_plain(&self) -> bool {
+        self.colors.is_none() && !self.has_uvs() && self.materials.is_empty()
+    }
+}
+
+/// A surface material: a base colour (linear RGBA) and, optionally, a colour texture.
+#[derive(Clone, Debug)]
+pub struct Material {
+    pub name: String,
+    pub base_color: [f32; 4],
+    pub texture: Option<Texture>,
+}
+
+/// An image as it was in its file (PNG or JPEG), to embed unchanged.
+#[derive(Clone, Debug)]
+pub struct Texture {
+    pub mime: &'static str,
+    pub bytes: Vec<u8>,
+}
+
+impl Texture {
+    /// The image when its bytes are PNG or JPEG (the two formats glTF allows).
+    pub fn from_bytes(bytes: Vec<u8>) -> Option<Texture> {
+        let mime = if bytes.starts_with(b"\x89PNG\r\n\x1a\n") {
+            "image/png"
+        } else if bytes.starts_with(&[0xFF, 0xD8, 0xFF]) {
+            "image/jpeg"
+        } else {
+            return None;
+        };
+        Some(Texture { mime, bytes })
+    }
+}
+
+/// An 8-bit-style sRGB-encoded component (0–1) as linear light, as glTF's COLOR_0 wants.
+pub fn srgb_to_linear(c: f32) -> f32 {
+    let c = c.clamp(0.0, 1.0);
+    if c <= 0.04045 {
+        c / 12.92
+    } else {
+        ((c + 0.055) / 1.055).powf(2.4)
+    }
+}
+
 /// The point of the segment a–b nearest to `p` (a itself for a zero-length segment).
 pub fn closest_on_segment(p: Vec3, a: Vec3, b: Vec3) -> Vec3 {
     let ab = b - a;

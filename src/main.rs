@@ -239,7 +239,7 @@ fn rig_cmd(
     let extra = job.write(&pb, &out);
     pb.finish_and_clear();
     let extra = extra?;
-    for w in front.iter().chain(&unit) {
+    for w in out.appearance.warnings.iter().chain(&front).chain(&unit) {
         ui.warn(input, w);
     }
     if !out.check.passed() {

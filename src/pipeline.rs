@@ -2,7 +2,7 @@
 
 use crate::error::{Error, Result};
 use crate::export::{self, ExportJoint, ExportScene};
-use crate::geometry::Geometry;
+use crate::geometry::{Appearance, Geometry};
 use crate::io;
 use crate::rig::check::{self, RigCheck};
 use crate::rig::skin;
@@ -138,6 +138,8 @@ pub struct RigOptions {
 
 pub struct RigOutput {
     pub geometry: Geometry,
+    /// The scan's colours, UVs and materials, kept for the glb.
+    pub appearance: Appearance,
     pub slicing_points: Vec<Vec3>,
     pub skeleton: SkeletonResult,
     /// The rig in the input frame.
@@ -304,11 +306,12 @@ pub fn rig_of(path: &Path, geometry: &Geometry, opts: &RigOptions) -> Result<Rig
 
 /// Loads, extracts the skeleton, builds the rig and the weights, all in the input frame.
 pub fn rig_file(path: &Path, opts: &RigOptions) -> Result<RigOutput> {
-    let geometry = io::load(path)?;
+    let (geometry, appearance) = io::load_scan(path)?;
     let r = rig_of(path, &geometry, opts)?;
     let weights = skin::skin_weights(&geometry, &r.rig);
     Ok(RigOutput {
         geometry,
+        appearance,
         slicing_points: r.slicing_points,
         skeleton: r.skeleton,
         rig: r.rig,
@@ -413,6 +416,7 @@ pub fn write_rig_glb(
         mesh_name: name,
         generator: format!("slicerig {}", env!("CARGO_PKG_VERSION")),
         extras,
+        appearance: (!out.appearance.is_plain()).then_some(&out.appearance),
     };
     export::write_glb(dest, &scene, force)
 }

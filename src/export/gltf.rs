@@ -10,6 +10,7 @@ use json::accessor::{ComponentType, Type};
 use json::buffer::Target;
 use json::validation::{Checked, Checked::Valid, USize64};
 
+use super::look::{self, Layout};
 use super::{joint_world_rotations, ExportJoint, ExportScene};
 use crate::error::{Error, Result};
 use crate::geometry::Geometry;
@@ -38,11 +39,14 @@ pub fn to_glb(scene: &ExportScene) -> Result<Vec<u8>> {
     };
     let mut bin = BinBuilder::default();
 
-    // The pushes below fix the order of accessors, views and nodes in the file.
-    let (mut attributes, indices) = vertex_data(&mut root, &mut bin, scene.geometry);
-    skin_attributes(&mut root, &mut bin, scene, &mut attributes)?;
+    // The pushes below fix the order of accessors, views and nodes in the file; what the
+    // scan's look adds comes after the rig's data, so a scan without one is unchanged.
+    let layout = Layout::new(scene);
+    let (mut attributes, indices) = vertex_data(&mut root, &mut bin, scene.geometry, &layout);
+    skin_attributes(&mut root, &mut bin, scene, &layout, &mut attributes)?;
     let ibm = inverse_bind_matrices(&mut root, &mut bin, scene.joints, &rotations);
-    let mesh = mesh_primitive(&mut root, scene, attributes, indices);
+    look_attributes(&mut root, &mut bin, &layout, &mut attributes);
+    let mesh = mesh_primitive(&mut root, &mut bin, scene, &layout, attributes, indices);
     joint_nodes(&mut root, scene, &rotations);
     let joints = scene.joints;
     let skin = root.push(json::Skin {
@@ -70,12 +74,15 @@ pub fn to_glb(scene: &ExportScene) -> Result<Vec<u8>> {
 }
 
 /// Positions (with their bounds) and, for a mesh, normals and triangle indices (16-bit
-/// when every vertex fits).
+/// when every vertex fits), one index accessor per primitive. The normals are the input
+/// mesh's, so copies split at UV seams keep their vertex's normal.
 fn vertex_data(
     root: &mut json::Root,
     bin: &mut BinBuilder,
-    geometry: &Geometry,
-) -> (Attributes, Option<json::Index<json::Accessor>>) {
+    input: &Geometry,
+    layout: &Layout,
+) -> (Attributes, Vec<Option<json::Index<json::Accessor>>>) {
+    let geometry: &Geometry = &layout.geometry;
     let vertex_count = geometry.positions.len();
     let (min, max) = bounds(&geometry.positions);
     let positions = bin.view(vec3_bytes(&geometry.positions), Some(Target::ArrayBuffer));
@@ -91,9 +98,12 @@ fn vertex_data(
         )),
     );
 
-    let mut indices = None;
+    let mut indices = vec![None; layout.groups.len()];
     if geometry.is_mesh() {
-        let normals = vertex_normals(geometry);
+        let mut normals = vertex_normals(input);
+        if let Some(map) = &layout.input_vertex {
+            normals = map.iter().map(|&v| normals[v as usize]).collect();
+        }
         let view = bin.view(vec3_bytes(&normals), Some(Target::ArrayBuffer));
         attributes.insert(
             Valid(json::mesh::Semantic::Normals),
@@ -105,22 +115,24 @@ fn vertex_data(
                 None,
             )),
         );
-        let flat = geometry.triangles.iter().flatten();
-        let (bytes, component) = if vertex_count < 65_536 {
-            let bytes = flat.flat_map(|&i| (i as u16).to_le_bytes()).collect();
-            (bytes, ComponentType::U16)
-        } else {
-            let bytes = flat.flat_map(|&i| i.to_le_bytes()).collect();
-            (bytes, ComponentType::U32)
-        };
-        let view = bin.view(bytes, Some(Target::ElementArrayBuffer));
-        indices = Some(root.push(accessor(
-            view,
-            geometry.triangles.len() * 3,
-            component,
-            Type::Scalar,
-            None,
-        )));
+        for ((_, range), slot) in layout.groups.iter().zip(&mut indices) {
+            let flat = geometry.triangles[range.clone()].iter().flatten();
+            let (bytes, component) = if vertex_count < 65_536 {
+                let bytes = flat.flat_map(|&i| (i as u16).to_le_bytes()).collect();
+                (bytes, ComponentType::U16)
+            } else {
+                let bytes = flat.flat_map(|&i| i.to_le_bytes()).collect();
+                (bytes, ComponentType::U32)
+            };
+            let view = bin.view(bytes, Some(Target::ElementArrayBuffer));
+            *slot = Some(root.push(accessor(
+                view,
+                range.len() * 3,
+                component,
+                Type::Scalar,
+                None,
+            )));
+        }
     }
     (attributes, indices)
 }
@@ -131,14 +143,15 @@ fn skin_attributes(
     root: &mut json::Root,
     bin: &mut BinBuilder,
     scene: &ExportScene,
+    layout: &Layout,
     attributes: &mut Attributes,
 ) -> Result<()> {
     let joints = scene.joints;
-    let vertex_count = scene.geometry.positions.len();
+    let vertex_count = layout.geometry.positions.len();
     let mut joint_bytes = Vec::new();
     let mut weight_bytes = Vec::with_capacity(vertex_count * 16);
     let narrow = joints.len() < 256;
-    for (v, raw) in scene.weights.iter().enumerate() {
+    for (v, raw) in layout.weights.iter().enumerate() {
         let (ids, ws) = clean_influences(raw, joints.len())
             .map_err(|msg| Error::Internal(format!("skin weights of vertex {v}: {msg}")))?;
         for id in ids {
@@ -203,43 +216,98 @@ fn inverse_bind_matrices(
     ))
 }
 
-/// The one mesh: a triangle or point primitive with the skin material.
+/// COLOR_0 (linear RGBA floats) and TEXCOORD_0, when the scan has them.
+fn look_attributes(
+    root: &mut json::Root,
+    bin: &mut BinBuilder,
+    layout: &Layout,
+    attributes: &mut Attributes,
+) {
+    let n = layout.geometry.positions.len();
+    if let Some(colors) = &layout.colors {
+        let bytes = colors
+            .iter()
+            .flatten()
+            .flat_map(|c| c.to_le_bytes())
+            .collect();
+        let view = bin.view(bytes, Some(Target::ArrayBuffer));
+        attributes.insert(
+            Valid(json::mesh::Semantic::Colors(0)),
+            root.push(accessor(view, n, ComponentType::F32, Type::Vec4, None)),
+        );
+    }
+    if let Some(uvs) = &layout.uvs {
+        let bytes = uvs.iter().flatten().flat_map(|c| c.to_le_bytes()).collect();
+        let view = bin.view(bytes, Some(Target::ArrayBuffer));
+        attributes.insert(
+            Valid(json::mesh::Semantic::TexCoords(0)),
+            root.push(accessor(view, n, ComponentType::F32, Type::Vec2, None)),
+        );
+    }
+}
+
+/// The one mesh: a triangle or point primitive per material (the skin material when the
+/// scan has none), all sharing the vertex attributes.
 fn mesh_primitive(
     root: &mut json::Root,
+    bin: &mut BinBuilder,
     scene: &ExportScene,
+    layout: &Layout,
     attributes: Attributes,
-    indices: Option<json::Index<json::Accessor>>,
+    indices: Vec<Option<json::Index<json::Accessor>>>,
 ) -> json::Index<json::Mesh> {
-    let material = root.push(json::Material {
-        name: Some("skin".to_string()),
-        double_sided: true,
-        pbr_metallic_roughness: json::material::PbrMetallicRoughness {
-            base_color_factor: json::material::PbrBaseColorFactor(SKIN_COLOUR),
-            metallic_factor: json::material::StrengthFactor(0.0),
-            roughness_factor: json::material::StrengthFactor(0.8),
-            ..Default::default()
-        },
-        ..Default::default()
-    });
     let mode = if scene.geometry.is_mesh() {
         json::mesh::Mode::Triangles
     } else {
         json::mesh::Mode::Points
     };
-    root.push(json::Mesh {
-        extensions: None,
-        extras: None,
-        name: Some(scene.mesh_name.clone()),
-        primitives: vec![json::mesh::Primitive {
-            attributes,
+    let materials = scene
+        .appearance
+        .map(|a| a.materials.as_slice())
+        .unwrap_or_default();
+    let mut primitives = Vec::with_capacity(layout.groups.len());
+    for ((m, _), indices) in layout.groups.iter().zip(indices) {
+        let material = match m.and_then(|m| materials.get(m)) {
+            Some(m) => look::material(root, bin, m, layout.uvs.is_some()),
+            None => skin_material(root, layout.colors.is_some()),
+        };
+        primitives.push(json::mesh::Primitive {
+            attributes: attributes.clone(),
             extensions: None,
             extras: None,
             indices,
             material: Some(material),
             mode: Valid(mode),
             targets: None,
-        }],
+        });
+    }
+    root.push(json::Mesh {
+        extensions: None,
+        extras: look::mesh_extras(layout),
+        name: Some(scene.mesh_name.clone()),
+        primitives,
         weights: None,
+    })
+}
+
+/// The default material: skin-coloured, or white under vertex colours (glTF multiplies
+/// the factor with COLOR_0).
+fn skin_material(root: &mut json::Root, vertex_colours: bool) -> json::Index<json::Material> {
+    let (name, colour) = if vertex_colours {
+        ("vertex_colour", [1.0; 4])
+    } else {
+        ("skin", SKIN_COLOUR)
+    };
+    root.push(json::Material {
+        name: Some(name.to_string()),
+        double_sided: true,
+        pbr_metallic_roughness: json::material::PbrMetallicRoughness {
+            base_color_factor: json::material::PbrBaseColorFactor(colour),
+            metallic_factor: json::material::StrengthFactor(0.0),
+            roughness_factor: json::material::StrengthFactor(0.8),
+            ..Default::default()
+        },
+        ..Default::default()
     })
 }
 
@@ -502,13 +570,17 @@ fn pad_to_4(bytes: &mut Vec<u8>, fill: u8) {
 /// The binary chunk under construction (the glb's only buffer): each view starts on a 4-byte
 /// boundary.
 #[derive(Default)]
-struct BinBuilder {
+pub(super) struct BinBuilder {
     data: Vec<u8>,
     views: Vec<json::buffer::View>,
 }
 
 impl BinBuilder {
-    fn view(&mut self, bytes: Vec<u8>, target: Option<Target>) -> json::Index<json::buffer::View> {
+    pub(super) fn view(
+        &mut self,
+        bytes: Vec<u8>,
+        target: Option<Target>,
+    ) -> json::Index<json::buffer::View> {
         pad_to_4(&mut self.data, 0);
         self.views.push(json::buffer::View {
             buffer: json::Index::new(0),

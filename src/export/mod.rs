@@ -16,6 +16,7 @@
 
 pub mod bvh;
 mod gltf;
+mod look;
 #[cfg(test)]
 mod verify;
 
@@ -29,7 +30,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use glam::{Mat3, Quat, Vec3};
 
 use crate::error::{Error, Result};
-use crate::geometry::Geometry;
+use crate::geometry::{Appearance, Geometry};
 
 /// One joint of the rig, in world space (the output frame).
 #[derive(Clone, Debug)]
@@ -60,6 +61,8 @@ pub struct ExportScene<'a> {
     pub generator: String,
     /// Written to the scene's extras (nothing is written for `null`).
     pub extras: serde_json::Value,
+    /// The scan's colours, UVs and materials (for the input vertices), when it has any.
+    pub appearance: Option<&'a Appearance>,
 }
 
 /// Below this length (the sine of the angle to the bone) a direction is too close to the bone

@@ -146,6 +146,7 @@ pub(super) fn scene<'a>(
         mesh_name: "subject".to_string(),
         generator: "slicerig test".to_string(),
         extras: serde_json::json!({"height": 1.85, "source": "synthetic"}),
+        appearance: None,
     }
 }
 

@@ -15,6 +15,7 @@
 //! deduplicated or dropped), because the rig is written back onto the input's vertices.
 
 mod gltf;
+mod mtl;
 mod obj;
 mod ply;
 mod sample;
@@ -27,7 +28,7 @@ pub use sample::sample_surface;
 use std::path::Path;
 
 use crate::error::{Error, Result};
-use crate::geometry::Geometry;
+use crate::geometry::{Appearance, Geometry};
 
 /// The fewest points a scan may have to be worth rigging.
 pub const MIN_POINTS: usize = 100;
@@ -36,6 +37,13 @@ pub const MIN_POINTS: usize = 100;
 /// or wrong, by sniffing the content ("ply\n" magic, "glTF" magic, "v " lines for OBJ,
 /// numeric columns for xyz). The result has passed [`validate`].
 pub fn load(path: &Path) -> Result<Geometry> {
+    load_scan(path).map(|(geometry, _)| geometry)
+}
+
+/// Reads a scan as [`load`] does, with its look: vertex colours, texture coordinates and
+/// materials when the file has them (an OBJ's material libraries and textures are read from
+/// beside it; what cannot be read becomes a warning in the [`Appearance`]).
+pub fn load_scan(path: &Path) -> Result<(Geometry, Appearance)> {
     let bytes = read_file(path)?;
     if bytes.iter().all(u8::is_ascii_whitespace) {
         let msg = if bytes.is_empty() {
@@ -45,16 +53,18 @@ pub fn load(path: &Path) -> Result<Geometry> {
         };
         return Err(Error::bad_input(path, msg));
     }
-    let geometry = match detect(path, &bytes) {
+    let plain = |g: Geometry| (g, Appearance::default());
+    let (geometry, appearance) = match detect(path, &bytes) {
         Ok(Format::Ply) => ply::parse(&bytes),
-        Ok(Format::Obj) => obj::parse(&String::from_utf8_lossy(&bytes)),
-        Ok(Format::Gltf) => gltf::parse(&bytes, path.parent()),
-        Ok(Format::Xyz) => xyz::parse(&String::from_utf8_lossy(&bytes)),
+        Ok(Format::Obj) => obj::parse(&String::from_utf8_lossy(&bytes))
+            .map(|scan| mtl::appearance(scan, path.parent())),
+        Ok(Format::Gltf) => gltf::parse(&bytes, path.parent()).map(plain),
+        Ok(Format::Xyz) => xyz::parse(&String::from_utf8_lossy(&bytes)).map(plain),
         Err(msg) => Err(msg),
     }
     .map_err(|msg| Error::bad_input(path, one_line(&msg)))?;
     validate(path, &geometry)?;
-    Ok(geometry)
+    Ok((geometry, appearance))
 }
 
 /// Checks what every later stage relies on: finite coordinates, at least [`MIN_POINTS`]

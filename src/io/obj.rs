@@ -3,20 +3,50 @@
 //! order and count.
 //!
 //! In: the file's text. Out: the vertices in file order and the faces fanned into
-//! triangles, or a message.
+//! triangles, with what the file says of its look (vertex colours `v x y z r g b`, `vt`
+//! coordinates per face corner, `mtllib` and `usemtl` names), or a message.
 
 use super::{push_fan, quote};
-use crate::geometry::Geometry;
+use crate::geometry::{srgb_to_linear, Geometry};
 use glam::Vec3;
 
 type Res<T> = std::result::Result<T, String>;
 
-pub fn parse(text: &str) -> Res<Geometry> {
-    let mut positions: Vec<Vec3> = Vec::new();
-    let mut triangles: Vec<[u32; 3]> = Vec::new();
-    let mut poly: Vec<u32> = Vec::new();
-    // Faces that refer to vertices defined later: (line, largest index) to check at the end.
-    let mut forward: Vec<(usize, u64)> = Vec::new();
+/// An OBJ file as read: the geometry, and what it says about its look (the material
+/// libraries are only named here; [`super::mtl`] reads them).
+#[derive(Default)]
+pub struct ObjScan {
+    pub geometry: Geometry,
+    /// Linear RGBA per vertex, when some `v` line has a colour (`v x y z r g b`).
+    pub colors: Option<Vec<[f32; 4]>>,
+    /// `vt` lines, in glTF's convention (v flipped).
+    pub uvs: Vec<[f32; 2]>,
+    /// Per triangle, the `vt` of each corner; empty when no face names one.
+    pub uv_triangles: Vec<[u32; 3]>,
+    pub mtllibs: Vec<String>,
+    /// Materials in order of first `usemtl`, and each triangle's index into them.
+    pub material_names: Vec<String>,
+    pub triangle_material: Vec<u32>,
+}
+
+/// A corner without a `vt` (while other corners have one).
+const NO_UV: u32 = u32::MAX;
+
+#[derive(Default)]
+struct Reader {
+    scan: ObjScan,
+    /// Colour as written, per vertex (None: the line has none), scaled at the end.
+    raw_colors: Vec<Option<[f32; 3]>>,
+    poly: Vec<u32>,
+    poly_uv: Vec<u32>,
+    any_uv: bool,
+    material: Option<u32>,
+    /// Faces that refer to vertices defined later: (line, largest index) to check at the end.
+    forward: Vec<(usize, u64)>,
+}
+
+pub fn parse(text: &str) -> Res<ObjScan> {
+    let mut rd = Reader::default();
     let mut joined = String::new();
     let mut continued_from: Option<usize> = None;
     for (i, raw) in text.lines().enumerate() {
@@ -38,67 +68,174 @@ pub fn parse(text: &str) -> Res<Geometry> {
         let line = line.split('#').next().unwrap_or_default();
         let mut tok = line.split_ascii_whitespace();
         match tok.next() {
-            Some("v") => {
-                let mut xyz = [0f32; 3];
-                for (k, slot) in xyz.iter_mut().enumerate() {
-                    let t = tok.next().ok_or_else(|| {
-                        format!("line {lineno}: a vertex needs 3 coordinates, found {k}")
-                    })?;
-                    *slot = t.parse::<f32>().map_err(|_| {
-                        format!("line {lineno}: malformed number {} in a vertex", quote(t))
-                    })?;
-                }
-                positions.push(Vec3::from_array(xyz));
-            }
-            Some("f") => {
-                poly.clear();
-                let defined = positions.len() as i64;
-                for t in tok {
-                    let head = t.split('/').next().unwrap_or_default();
-                    let idx = head
-                        .parse::<i64>()
-                        .map_err(|_| format!("line {lineno}: malformed face index {}", quote(t)))?;
-                    let resolved = match idx {
-                        0 => {
-                            return Err(format!(
-                                "line {lineno}: face index 0 is invalid (OBJ indices start at 1)"
-                            ))
-                        }
-                        i if i > 0 => i - 1,
-                        i => defined + i,
-                    };
-                    if resolved < 0 {
-                        return Err(format!(
-                            "line {lineno}: relative face index {idx} reaches before the first vertex"
-                        ));
-                    }
-                    let resolved = u32::try_from(resolved).map_err(|_| {
-                        format!("line {lineno}: face index {idx} is past the vertices")
-                    })?;
-                    if i64::from(resolved) >= defined {
-                        forward.push((lineno, u64::from(resolved)));
-                    }
-                    poly.push(resolved);
-                }
-                push_fan(&poly, &mut triangles);
-            }
+            Some("v") => rd.vertex(lineno, tok)?,
+            Some("vt") => rd.texcoord(tok),
+            Some("f") => rd.face(lineno, tok)?,
+            Some("usemtl") => rd.use_material(tok.collect::<Vec<_>>().join(" ")),
+            Some("mtllib") => rd.scan.mtllibs.extend(tok.map(str::to_string)),
             _ => {}
         }
     }
-    let n = positions.len() as u64;
-    if let Some(&(lineno, idx)) = forward.iter().find(|&&(_, idx)| idx >= n) {
-        return Err(format!(
-            "line {lineno}: face index {} is past the {n} vertices",
-            idx + 1
-        ));
+    rd.finish()
+}
+
+impl Reader {
+    fn vertex<'a>(&mut self, lineno: usize, mut tok: impl Iterator<Item = &'a str>) -> Res<()> {
+        let mut xyz = [0f32; 3];
+        for (k, slot) in xyz.iter_mut().enumerate() {
+            let t = tok
+                .next()
+                .ok_or_else(|| format!("line {lineno}: a vertex needs 3 coordinates, found {k}"))?;
+            *slot = t
+                .parse::<f32>()
+                .map_err(|_| format!("line {lineno}: malformed number {} in a vertex", quote(t)))?;
+        }
+        self.scan.geometry.positions.push(Vec3::from_array(xyz));
+        // `v x y z r g b`: a colour; `v x y z w` is a weight, not a colour.
+        let rest: Vec<f32> = tok.map_while(|t| t.parse::<f32>().ok()).collect();
+        let colour = (rest.len() >= 3 && rest[..3].iter().all(|c| c.is_finite()))
+            .then(|| [rest[0], rest[1], rest[2]]);
+        self.raw_colors.push(colour);
+        Ok(())
     }
-    if positions.is_empty() {
-        return Err("no vertices: the OBJ file has no 'v' lines".to_string());
+
+    fn texcoord<'a>(&mut self, mut tok: impl Iterator<Item = &'a str>) {
+        let mut uv = [0f32; 2];
+        for slot in &mut uv {
+            *slot = tok
+                .next()
+                .and_then(|t| t.parse::<f32>().ok())
+                .filter(|c| c.is_finite())
+                .unwrap_or(0.0);
+        }
+        self.scan.uvs.push([uv[0], 1.0 - uv[1]]);
     }
-    Ok(Geometry {
-        positions,
-        triangles,
-    })
+
+    fn use_material(&mut self, name: String) {
+        let names = &mut self.scan.material_names;
+        let k = names.iter().position(|n| *n == name).unwrap_or_else(|| {
+            names.push(name);
+            names.len() - 1
+        });
+        self.material = Some(k as u32);
+    }
+
+    fn face<'a>(&mut self, lineno: usize, tok: impl Iterator<Item = &'a str>) -> Res<()> {
+        self.poly.clear();
+        self.poly_uv.clear();
+        let defined = self.scan.geometry.positions.len() as i64;
+        for t in tok {
+            let mut parts = t.split('/');
+            let head = parts.next().unwrap_or_default();
+            let idx = head
+                .parse::<i64>()
+                .map_err(|_| format!("line {lineno}: malformed face index {}", quote(t)))?;
+            let resolved = match idx {
+                0 => {
+                    return Err(format!(
+                        "line {lineno}: face index 0 is invalid (OBJ indices start at 1)"
+                    ))
+                }
+                i if i > 0 => i - 1,
+                i => defined + i,
+            };
+            if resolved < 0 {
+                return Err(format!(
+                    "line {lineno}: relative face index {idx} reaches before the first vertex"
+                ));
+            }
+            let resolved = u32::try_from(resolved)
+                .map_err(|_| format!("line {lineno}: face index {idx} is past the vertices"))?;
+            if i64::from(resolved) >= defined {
+                self.forward.push((lineno, u64::from(resolved)));
+            }
+            self.poly.push(resolved);
+            let uv = self.uv_index(parts.next());
+            self.poly_uv.push(uv);
+        }
+        let before = self.scan.geometry.triangles.len();
+        push_fan(&self.poly, &mut self.scan.geometry.triangles);
+        push_fan(&self.poly_uv, &mut self.scan.uv_triangles);
+        let added = self.scan.geometry.triangles.len() - before;
+        let m = self.material.unwrap_or(0);
+        self.scan
+            .triangle_material
+            .extend(std::iter::repeat_n(m, added));
+        Ok(())
+    }
+
+    /// The `vt` of a corner (1-based or negative in the file), or [`NO_UV`].
+    fn uv_index(&mut self, field: Option<&str>) -> u32 {
+        let n = self.scan.uvs.len() as i64;
+        let Some(i) = field.and_then(|f| f.parse::<i64>().ok()) else {
+            return NO_UV;
+        };
+        let resolved = if i > 0 { i - 1 } else { n + i };
+        match u32::try_from(resolved) {
+            Ok(k) if resolved < n => {
+                self.any_uv = true;
+                k
+            }
+            _ => NO_UV,
+        }
+    }
+
+    fn finish(mut self) -> Res<ObjScan> {
+        let n = self.scan.geometry.positions.len() as u64;
+        if let Some(&(lineno, idx)) = self.forward.iter().find(|&&(_, idx)| idx >= n) {
+            return Err(format!(
+                "line {lineno}: face index {} is past the {n} vertices",
+                idx + 1
+            ));
+        }
+        if n == 0 {
+            return Err("no vertices: the OBJ file has no 'v' lines".to_string());
+        }
+        let scan = &mut self.scan;
+        if self.any_uv {
+            // Corners without a `vt` share one extra coordinate at the image's corner.
+            let spare = scan.uvs.len() as u32;
+            let mut used_spare = false;
+            for c in scan.uv_triangles.iter_mut().flatten() {
+                if *c == NO_UV {
+                    *c = spare;
+                    used_spare = true;
+                }
+            }
+            if used_spare {
+                scan.uvs.push([0.0, 1.0]);
+            }
+        } else {
+            scan.uvs.clear();
+            scan.uv_triangles.clear();
+        }
+        if scan.material_names.is_empty() {
+            scan.triangle_material.clear();
+        }
+        scan.colors = vertex_colours(&self.raw_colors);
+        Ok(self.scan)
+    }
+}
+
+/// The vertex colours, when any vertex has one: 0–1, or 0–255 when any value exceeds 1,
+/// read as sRGB and made linear; vertices without a colour are white.
+fn vertex_colours(raw: &[Option<[f32; 3]>]) -> Option<Vec<[f32; 4]>> {
+    if raw.iter().all(Option::is_none) {
+        return None;
+    }
+    let bytes = raw.iter().flatten().flatten().any(|&c| c > 1.0);
+    let scale = if bytes { 255.0 } else { 1.0 };
+    Some(
+        raw.iter()
+            .map(|c| match c {
+                Some(rgb) => {
+                    let [r, g, b] = rgb.map(|c| srgb_to_linear(c / scale));
+                    [r, g, b, 1.0]
+                }
+                None => [1.0; 4],
+            })
+            .collect(),
+    )
 }
 
 #[cfg(test)]

@@ -8,7 +8,7 @@
 mod body;
 
 use super::quote;
-use crate::geometry::Geometry;
+use crate::geometry::{Appearance, Geometry};
 use body::{read_ascii, read_binary};
 
 type Res<T> = std::result::Result<T, String>;
@@ -257,6 +257,45 @@ struct Plan {
     xyz: [usize; 3],
     /// Element index and property index of the face index list.
     face: Option<(usize, usize)>,
+    /// Vertex colour: (property index, the value that means full intensity) for red, green,
+    /// blue and optionally alpha; empty when the vertices have no colour.
+    color: Vec<(usize, f64)>,
+}
+
+/// The vertex colour properties, under the common names: `red green blue [alpha]`,
+/// `r g b [a]` or `diffuse_red …`. Integers are scaled by their type's largest value
+/// (255 for uchar), floats are taken as 0–1.
+fn color_plan(el: &Element) -> Vec<(usize, f64)> {
+    let scalar = |name: &str| {
+        el.props
+            .iter()
+            .position(|p| p.name == name)
+            .and_then(|i| match el.props[i].kind {
+                Kind::Scalar(s) => Some((i, full_scale(s))),
+                Kind::List { .. } => None,
+            })
+    };
+    for prefix in ["", "diffuse_"] {
+        for names in [["red", "green", "blue", "alpha"], ["r", "g", "b", "a"]] {
+            let found: Vec<_> = names[..3]
+                .iter()
+                .filter_map(|n| scalar(&format!("{prefix}{n}")))
+                .collect();
+            if found.len() == 3 {
+                let alpha = scalar(&format!("{prefix}{}", names[3]));
+                return found.into_iter().chain(alpha).collect();
+            }
+        }
+    }
+    Vec::new()
+}
+
+fn full_scale(s: Scalar) -> f64 {
+    match s {
+        Scalar::F32 | Scalar::F64 => 1.0,
+        Scalar::I16 | Scalar::U16 => 65_535.0,
+        _ => 255.0,
+    }
 }
 
 fn plan(elements: &[Element]) -> Res<Plan> {
@@ -298,10 +337,16 @@ fn plan(elements: &[Element]) -> Res<Plan> {
             }
         }
     }
-    Ok(Plan { vertex, xyz, face })
+    let color = color_plan(el);
+    Ok(Plan {
+        vertex,
+        xyz,
+        face,
+        color,
+    })
 }
 
-pub fn parse(bytes: &[u8]) -> Res<Geometry> {
+pub fn parse(bytes: &[u8]) -> Res<(Geometry, Appearance)> {
     let header = parse_header(bytes)?;
     let plan = plan(&header.elements)?;
     let nverts = header.elements[plan.vertex].count;
@@ -323,14 +368,19 @@ pub fn parse(bytes: &[u8]) -> Res<Geometry> {
             "header only: the header declares {nverts} vertices but no data follows it"
         ));
     }
-    match header.encoding {
+    let (geometry, colors) = match header.encoding {
         Encoding::Ascii => {
             let text = std::str::from_utf8(body)
                 .map_err(|_| "ascii PLY data contains bytes that are not text".to_string())?;
             read_ascii(&header.elements, &plan, text)
         }
         Encoding::Binary { big } => read_binary(&header.elements, &plan, body, big),
-    }
+    }?;
+    let appearance = Appearance {
+        colors,
+        ..Default::default()
+    };
+    Ok((geometry, appearance))
 }
 
 /// Checks and converts one face index.

@@ -6,7 +6,7 @@
 use glam::Vec3;
 
 use super::{bytes, face_index, Element, Kind, Plan, Property, Res, Scalar};
-use crate::geometry::Geometry;
+use crate::geometry::{srgb_to_linear, Geometry};
 use crate::io::{push_fan, quote};
 
 // ----- binary -----
@@ -73,9 +73,14 @@ trait Records {
     fn skip_items(&mut self, item: Scalar, n: usize, el: &Element, r: usize) -> Res<()>;
 }
 
-/// Reads every element of a PLY body: the vertices' x, y, z and the faces.
-fn walk(elements: &[Element], plan: &Plan, src: &mut impl Records) -> Res<Geometry> {
+/// What a body holds: the geometry, and the vertex colours when the header has them.
+pub(super) type Body = (Geometry, Option<Vec<[f32; 4]>>);
+
+/// Reads every element of a PLY body: the vertices' x, y, z (and colour) and the faces.
+fn walk(elements: &[Element], plan: &Plan, src: &mut impl Records) -> Res<Body> {
     let mut positions: Vec<Vec3> = Vec::new();
+    let mut colors: Vec<[f32; 4]> = Vec::new();
+    let want_color = !plan.color.is_empty();
     let mut triangles: Vec<[u32; 3]> = Vec::new();
     let nverts = elements[plan.vertex].count;
     let mut poly: Vec<u32> = Vec::new();
@@ -87,7 +92,8 @@ fn walk(elements: &[Element], plan: &Plan, src: &mut impl Records) -> Res<Geomet
             // huge count must not become a huge empty loop.
             continue;
         }
-        if face_prop.is_none() {
+        // The fixed-layout fast path reads positions only.
+        if face_prop.is_none() && !(is_vertex && want_color) {
             let whole = if is_vertex {
                 src.fixed_vertices(el, plan.xyz)
                     .map(|r| r.map(|v| positions = v))
@@ -107,13 +113,18 @@ fn walk(elements: &[Element], plan: &Plan, src: &mut impl Records) -> Res<Geomet
         for r in 0..el.count {
             src.begin(el, r)?;
             let mut xyz = [0f64; 3];
+            let mut rgba = [1f64; 4];
             for (pi, p) in el.props.iter().enumerate() {
                 match p.kind {
                     Kind::Scalar(s) => {
-                        // Only x, y and z are read; other values are passed over.
+                        // Only x, y, z and the colour are read; other values are passed over.
+                        let colour = plan.color.iter().position(|&(c, _)| c == pi && is_vertex);
                         match plan.xyz.iter().position(|&x| x == pi && is_vertex) {
                             Some(axis) => xyz[axis] = src.scalar(s, el, r, p)?,
-                            None => src.skip_scalar(s, el, r)?,
+                            None => match colour {
+                                Some(k) => rgba[k] = src.scalar(s, el, r, p)? / plan.color[k].1,
+                                None => src.skip_scalar(s, el, r)?,
+                            },
                         }
                     }
                     Kind::List { count, item } => {
@@ -138,13 +149,28 @@ fn walk(elements: &[Element], plan: &Plan, src: &mut impl Records) -> Res<Geomet
             }
             if is_vertex {
                 positions.push(Vec3::new(xyz[0] as f32, xyz[1] as f32, xyz[2] as f32));
+                if want_color {
+                    colors.push(vertex_colour(rgba));
+                }
             }
         }
     }
-    Ok(Geometry {
+    let geometry = Geometry {
         positions,
         triangles,
-    })
+    };
+    Ok((geometry, want_color.then_some(colors)))
+}
+
+/// A colour read as 0–1 sRGB (how scanners store it) to linear RGBA; alpha stays as is.
+fn vertex_colour(rgba: [f64; 4]) -> [f32; 4] {
+    let [r, g, b, a] = rgba.map(|c| c as f32);
+    [
+        srgb_to_linear(r),
+        srgb_to_linear(g),
+        srgb_to_linear(b),
+        a.clamp(0.0, 1.0),
+    ]
 }
 
 /// Binary records: values read by size from a cursor over the body's bytes.
@@ -226,12 +252,7 @@ impl Records for BinaryRecords<'_> {
     }
 }
 
-pub(super) fn read_binary(
-    elements: &[Element],
-    plan: &Plan,
-    body: &[u8],
-    big: bool,
-) -> Res<Geometry> {
+pub(super) fn read_binary(elements: &[Element], plan: &Plan, body: &[u8], big: bool) -> Res<Body> {
     let mut src = BinaryRecords {
         cur: Cursor { data: body, pos: 0 },
         big,
@@ -357,7 +378,7 @@ impl Records for AsciiRecords<'_> {
     }
 }
 
-pub(super) fn read_ascii(elements: &[Element], plan: &Plan, text: &str) -> Res<Geometry> {
+pub(super) fn read_ascii(elements: &[Element], plan: &Plan, text: &str) -> Res<Body> {
     let mut src = AsciiRecords {
         tokens: text.split_ascii_whitespace().peekable(),
         len: text.len(),
