@@ -58,7 +58,7 @@ pub fn load_scan(path: &Path) -> Result<(Geometry, Appearance)> {
         Ok(Format::Ply) => ply::parse(&bytes),
         Ok(Format::Obj) => obj::parse(&String::from_utf8_lossy(&bytes))
             .map(|scan| mtl::appearance(scan, path.parent())),
-        Ok(Format::Gltf) => gltf::parse(&bytes, path.parent()).map(plain),
+        Ok(Format::Gltf) => gltf::parse(&bytes, path.parent()),
         Ok(Format::Xyz) => xyz::parse(&String::from_utf8_lossy(&bytes)).map(plain),
         Err(msg) => Err(msg),
     }

@@ -3,7 +3,7 @@
 //!
 //! In: the file's bytes and its folder (for external buffers). Out: the vertices of every
 //! triangle and point primitive, placed by its node's world transform, and the triangles
-//! (strips and fans too), or a message.
+//! (strips and fans too), with their look ([`look`]: colours, UVs, materials), or a message.
 
 use std::borrow::Cow;
 use std::path::Path;
@@ -13,8 +13,10 @@ use gltf::accessor::{DataType, Dimensions};
 use gltf::mesh::Mode;
 use gltf::Semantic;
 
+mod look;
+
 use super::quote;
-use crate::geometry::Geometry;
+use crate::geometry::{Appearance, Geometry};
 
 type Res<T> = std::result::Result<T, String>;
 
@@ -355,7 +357,7 @@ fn document(json: &[u8]) -> Res<gltf::Document> {
     Ok(gltf::Document::from_json_without_validation(root))
 }
 
-pub fn parse(bytes: &[u8], dir: Option<&Path>) -> Res<Geometry> {
+pub fn parse(bytes: &[u8], dir: Option<&Path>) -> Res<(Geometry, Appearance)> {
     let (json, blob) = if bytes.starts_with(b"glTF") {
         split_glb(bytes)?
     } else {
@@ -365,6 +367,7 @@ pub fn parse(bytes: &[u8], dir: Option<&Path>) -> Res<Geometry> {
     let buffers = load_buffers(&doc, blob, dir)?;
     let mut positions: Vec<Vec3> = Vec::new();
     let mut triangles: Vec<[u32; 3]> = Vec::new();
+    let mut look = look::Look::default();
     for (mesh, world) in instances(&doc)? {
         let flip = world.determinant() < 0.0;
         for prim in mesh.primitives() {
@@ -386,9 +389,11 @@ pub fn parse(bytes: &[u8], dir: Option<&Path>) -> Res<Geometry> {
                 return Err("too many vertices for 32-bit indices".to_string());
             }
             positions.extend(local.into_iter().map(|p| world.transform_point3(p)));
+            look.vertices(&prim, &buffers, n, &what)?;
             if mode == Mode::Points {
                 continue;
             }
+            let before = triangles.len();
             let idx = match prim.indices() {
                 Some(ia) => read_indices(&ia, &buffers, &what)?,
                 None => (0..n as u32).collect(),
@@ -418,15 +423,18 @@ pub fn parse(bytes: &[u8], dir: Option<&Path>) -> Res<Geometry> {
                     }
                 }
             }
+            look.triangles(&prim, triangles.len() - before);
         }
     }
     if positions.is_empty() {
         return Err("no vertices: the glTF file has no triangle or point primitives".to_string());
     }
-    Ok(Geometry {
+    let appearance = look.finish(&doc, &buffers, dir, &triangles);
+    let geometry = Geometry {
         positions,
         triangles,
-    })
+    };
+    Ok((geometry, appearance))
 }
 
 #[cfg(test)]
