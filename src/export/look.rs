@@ -244,4 +244,50 @@ mod tests {
         assert_eq!(uvs[4], [0.5, 0.5]);
         assert_eq!(uvs[2], [0.0, 1.0]);
     }
+
+    #[test]
+    fn one_primitive_per_material_sharing_the_vertices() {
+        use super::super::verify::{cylinder, scene, skin_weights, stick_human};
+        let joints = stick_human();
+        let g = cylinder(0.0, 1.85, 0.2, 9, 7);
+        let weights = skin_weights(&g.positions, &joints);
+        let grey = |name: &str, c: f32| Material {
+            name: name.to_string(),
+            base_color: [c, c, c, 1.0],
+            texture: None,
+        };
+        let half = g.triangles.len() / 2;
+        let look = Appearance {
+            colors: Some(vec![[0.5, 0.25, 1.0, 1.0]; g.positions.len()]),
+            materials: vec![grey("upper", 0.2), grey("lower", 0.9)],
+            triangle_material: (0..g.triangles.len())
+                .map(|t| u32::from(t % 2 == 0))
+                .collect(),
+            ..Default::default()
+        };
+        let mut s = scene(&g, &joints, &weights);
+        s.appearance = Some(&look);
+        let glb = super::super::to_glb(&s).expect("export");
+        let doc = gltf::Gltf::from_slice(&glb).expect("reads back");
+        let prims: Vec<_> = doc.meshes().next().expect("mesh").primitives().collect();
+        assert_eq!(prims.len(), 2);
+        let counts: Vec<usize> = prims
+            .iter()
+            .map(|p| p.indices().expect("indices").count())
+            .collect();
+        assert_eq!(counts.iter().sum::<usize>(), g.triangles.len() * 3);
+        assert!(counts[0] / 3 >= half && counts[1] / 3 >= half);
+        let names: Vec<_> = prims
+            .iter()
+            .map(|p| p.material().pbr_metallic_roughness().base_color_factor()[0])
+            .collect();
+        assert_eq!(names, [0.2, 0.9]);
+        for p in &prims {
+            assert!(p.get(&gltf::Semantic::Colors(0)).is_some());
+            assert_eq!(
+                p.get(&gltf::Semantic::Positions).expect("pos").count(),
+                g.positions.len()
+            );
+        }
+    }
 }

@@ -305,4 +305,30 @@ mod tests {
         let m = load_err("none.obj", "o nothing\nvt 0 0\nvn 0 0 1\n");
         assert_err(&m, "no vertices");
     }
+
+    #[test]
+    fn obj_colours_uv_corners_and_materials() {
+        use super::parse;
+        let text = "mtllib a.mtl b.mtl\nv 0 0 0 255 0 0\nv 1 0 0\nv 0 1 0 0 128 255\nv 1 1 0 1\n\
+                    vt 0 0\nvt 1 0\nvt 0 1\nvt 1 1\nusemtl one\nf 1/1 2/2 3/3\n\
+                    usemtl two\nf 2/-3/1 4/-1 3/3 1\nusemtl one\nf 1/1 2/2 3/3\n";
+        let s = parse(text).expect("parses");
+        assert_eq!(s.mtllibs, ["a.mtl", "b.mtl"]);
+        assert_eq!(s.material_names, ["one", "two"]);
+        assert_eq!(s.triangle_material, [0, 1, 1, 0]);
+        // v is flipped to glTF's convention; the corner without a vt takes a spare one.
+        assert_eq!(s.uvs[..4], [[0.0, 1.0], [1.0, 1.0], [0.0, 0.0], [1.0, 0.0]]);
+        assert_eq!(s.uvs.len(), 5);
+        assert_eq!(s.uv_triangles, [[0, 1, 2], [1, 3, 2], [1, 2, 4], [0, 1, 2]]);
+        // 0-255 colours (one exceeds 1), sRGB to linear; uncoloured vertices are white; a
+        // single fourth number is a weight, not a colour.
+        let c = s.colors.expect("colours");
+        assert_eq!(c[0], [1.0, 0.0, 0.0, 1.0]);
+        assert_eq!(c[1], [1.0; 4]);
+        assert!((c[2][1] - 0.2158605).abs() < 1e-5 && c[2][2] == 1.0);
+        assert_eq!(c[3], [1.0; 4]);
+        let plain = parse("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").expect("parses");
+        assert!(plain.colors.is_none() && plain.uv_triangles.is_empty());
+        assert!(plain.uvs.is_empty() && plain.triangle_material.is_empty());
+    }
 }

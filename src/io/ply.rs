@@ -605,4 +605,33 @@ mod tests {
         );
         assert_err(&m, "unknown PLY format");
     }
+
+    #[test]
+    fn ply_vertex_colours_under_their_common_names() {
+        let ascii = |props: &str, rows: &str| {
+            let header = format!(
+                "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n\
+                 property float z\n{props}element face 1\nproperty list uchar int vertex_indices\n\
+                 end_header\n{rows}3 0 1 2\n"
+            );
+            let (_, look) = super::parse(header.as_bytes()).expect("parses");
+            look.colors
+        };
+        let rows = "0 0 0 255 0 51 128\n1 0 0 0 255 0 255\n0 1 0 0 0 255 0\n";
+        let props =
+            "property uchar red\nproperty uchar green\nproperty uchar blue\nproperty uchar alpha\n";
+        let c = ascii(props, rows).expect("colours");
+        assert_eq!(c[0][0], 1.0);
+        assert!((c[0][2] - 0.0331048).abs() < 1e-5);
+        assert!((c[0][3] - 128.0 / 255.0).abs() < 1e-6);
+        assert_eq!(c[1], [0.0, 1.0, 0.0, 1.0]);
+        let floats = "0 0 0 1 0 0\n1 0 0 0 0.5 0\n0 1 0 0 0 1\n";
+        let props = "property float diffuse_red\nproperty float diffuse_green\nproperty float diffuse_blue\n";
+        let c = ascii(props, floats).expect("colours");
+        assert!((c[1][1] - 0.2140411).abs() < 1e-5 && c[1][3] == 1.0);
+        let props = "property float r\nproperty float g\nproperty float b\n";
+        assert!(ascii(props, floats).is_some());
+        let props = "property float nx\nproperty float ny\nproperty float nz\n";
+        assert!(ascii(props, floats).is_none());
+    }
 }
