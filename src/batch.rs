@@ -246,6 +246,9 @@ pub struct Record {
     pub failed_checks: Vec<String>,
     /// Why the file was not read (not a scan by its extension).
     pub skipped: Option<String>,
+    /// What of the scan's look could not be kept (a missing texture); in the report only
+    /// when there is any.
+    pub warnings: Vec<String>,
 }
 
 impl Record {
@@ -262,6 +265,7 @@ impl Record {
             confidence: None,
             failed_checks: Vec::new(),
             skipped: None,
+            warnings: Vec::new(),
         }
     }
     /// The record of a file left out, and why.
@@ -327,6 +331,9 @@ impl Record {
         if let Some(why) = &self.skipped {
             line["reason"] = why.clone().into();
         }
+        if !self.warnings.is_empty() {
+            line["warnings"] = self.warnings.clone().into();
+        }
         line
     }
 }
@@ -381,6 +388,7 @@ pub fn rig_one(input: &Path, output: &Path, opts: &BatchOptions) -> Record {
             .collect();
         rec.confidence = Some(out.check.confidence);
         rec.failed_checks = out.check.failed().map(|c| c.name.to_string()).collect();
+        rec.warnings = out.appearance.warnings.clone();
         rec.output = Some(output.to_path_buf());
         Ok(())
     };

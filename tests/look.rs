@@ -149,6 +149,38 @@ fn a_coloured_ply_gives_color_0() {
     let out = d.join("coloured.glb");
     rig(&input, &out);
     assert_colours(&Read::open(&out), v.len());
+    // The glb read back as input keeps its (already linear) COLOR_0.
+    let again = d.join("again.glb");
+    rig(&out, &again);
+    assert_colours(&Read::open(&again), v.len());
+
+    // The sample scan as a coloured point cloud: a POINTS primitive with the colours.
+    let scan = std::fs::read(samples().join("scan.ply")).expect("sample scan");
+    let end = b"end_header\n";
+    let body = scan
+        .windows(end.len())
+        .position(|w| w == end)
+        .expect("header")
+        + end.len();
+    let points: Vec<&[u8]> = scan[body..].chunks_exact(12).collect();
+    let mut cloud = format!(
+        "ply\nformat binary_little_endian 1.0\nelement vertex {}\nproperty float x\n\
+         property float y\nproperty float z\nproperty uchar r\nproperty uchar g\n\
+         property uchar b\nend_header\n",
+        points.len()
+    )
+    .into_bytes();
+    for (i, p) in points.iter().enumerate() {
+        cloud.extend_from_slice(p);
+        cloud.extend(colour_of(i));
+    }
+    let input = d.join("cloud.ply");
+    std::fs::write(&input, cloud).expect("write");
+    let out = d.join("cloud.glb");
+    rig(&input, &out);
+    let read = Read::open(&out);
+    assert_eq!(read.primitive().mode(), gltf::mesh::Mode::Points);
+    assert_colours(&read, points.len());
     let _ = std::fs::remove_dir_all(&d);
 }
 
@@ -291,11 +323,31 @@ fn a_missing_texture_warns_once_and_the_rig_is_still_written() {
         [0.8, 0.8, 0.8, 1.0]
     );
     assert_eq!(read.doc.images().count(), 0);
+
+    // batch: the warning goes into the report line.
+    let out_dir = d.join("batch");
+    let o = Command::new(env!("CARGO_BIN_EXE_slicerig"))
+        .args(["batch"])
+        .arg(d.join("textured.obj"))
+        .arg("-o")
+        .arg(&out_dir)
+        .output()
+        .expect("run batch");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let report = std::fs::read_to_string(out_dir.join("report.jsonl")).expect("report");
+    let line: serde_json::Value =
+        serde_json::from_str(report.lines().next().expect("a line")).expect("json");
+    assert_eq!(line["status"], "ok");
+    let warnings = line["warnings"].as_array().expect("warnings");
+    assert_eq!(warnings.len(), 1);
+    assert!(warnings[0]
+        .as_str()
+        .is_some_and(|w| w.contains("textured.png")));
     let _ = std::fs::remove_dir_all(&d);
 }
 
 #[test]
-fn a_textured_glb_input_keeps_its_uvs_colours_and_image() {
+fn a_textured_glb_input_keeps_its_uvs_and_image() {
     let d = tmpdir("glb");
     let first = d.join("first.glb");
     rig(&samples().join("textured.obj"), &first);

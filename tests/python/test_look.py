@@ -56,7 +56,17 @@ def looks(slicerig_bin, project_root, tmp_path_factory) -> dict[str, Path]:
     lines = ["v %f %f %f %f %f %f" % (*p, *(c / 255.0)) for p, c in zip(verts, col)]
     lines += ["f " + " ".join(str(i + 1) for i in f) for f in faces]
     (d / "coloured.obj").write_text("\n".join(lines) + "\n")
+    # The sample scan as a coloured point cloud (float colours with alpha).
+    scan = (project_root / "samples" / "scan.ply").read_bytes()
+    body = scan.index(b"end_header\n") + len(b"end_header\n")
+    pts = np.frombuffer(scan[body:], dtype="<f4").reshape(-1, 3)
+    rgba = np.c_[colours(len(pts)) / 255.0, np.full(len(pts), 0.5)].astype("<f4")
+    head = ("ply\nformat binary_little_endian 1.0\nelement vertex %d\nproperty float x\nproperty float y\n"
+            "property float z\nproperty float red\nproperty float green\nproperty float blue\n"
+            "property float alpha\nend_header\n" % len(pts))
+    (d / "cloud.ply").write_bytes(head.encode() + np.hstack([pts, rgba]).astype("<f4").tobytes())
     out = {
+        "cloud": rig(slicerig_bin, d / "cloud.ply", d / "cloud.glb"),
         "ply": rig(slicerig_bin, d / "coloured.ply", d / "coloured_ply.glb"),
         "obj": rig(slicerig_bin, d / "coloured.obj", d / "coloured_obj.glb"),
         "textured": rig(slicerig_bin, project_root / "samples" / "textured.obj", d / "textured.glb"),
