@@ -54,12 +54,10 @@ impl<'a> Layout<'a> {
             (geometry.clone(), None, None)
         };
         let groups = group_by_material(&mut split, look);
-        let expand = |n: usize| -> Vec<u32> {
-            input_vertex
-                .clone()
-                .unwrap_or_else(|| (0..n as u32).collect())
-        };
-        let map = expand(geometry.positions.len());
+        // Each output vertex takes its input vertex's weights and colour.
+        let map = input_vertex
+            .clone()
+            .unwrap_or_else(|| (0..geometry.positions.len() as u32).collect());
         let weights = map.iter().map(|&v| scene.weights[v as usize]).collect();
         let colors = look.colors.as_ref().and_then(|c| {
             (c.len() == geometry.positions.len())

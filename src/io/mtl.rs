@@ -34,7 +34,7 @@ pub fn appearance(obj: ObjScan, dir: Option<&Path>) -> (Geometry, Appearance) {
                 Err(e) => warnings.push(format!(
                     "material library {} cannot be read ({}): materials are grey",
                     path.display(),
-                    e.kind()
+                    why(&e)
                 )),
             }
         }
@@ -94,7 +94,7 @@ fn material(name: &str, entry: &MtlEntry, obj_dir: &Path, warnings: &mut Vec<Str
                 warnings.push(format!(
                     "texture {} of material '{name}' cannot be read ({}): the mesh is grey",
                     first.display(),
-                    e.kind()
+                    why(&e)
                 ));
                 None
             }
@@ -110,6 +110,14 @@ fn material(name: &str, entry: &MtlEntry, obj_dir: &Path, warnings: &mut Vec<Str
         name: name.to_string(),
         base_color,
         texture,
+    }
+}
+
+/// A file error in a few words ("not found", "permission denied").
+pub(super) fn why(e: &std::io::Error) -> String {
+    match e.kind() {
+        std::io::ErrorKind::NotFound => "not found".to_string(),
+        kind => kind.to_string(),
     }
 }
 

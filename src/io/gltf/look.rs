@@ -14,6 +14,7 @@ use gltf::Semantic;
 
 use super::{base64_decode, component, layout, percent_decode, Res};
 use crate::geometry::{Appearance, Material, Texture};
+use crate::io::mtl::why;
 
 #[derive(Default)]
 pub(super) struct Look {
@@ -197,7 +198,7 @@ fn image_bytes(image: &gltf::Image, buffers: &[Cow<[u8]>], dir: Option<&Path>) -
             } else {
                 let file = dir.unwrap_or(Path::new("")).join(percent_decode(uri));
                 std::fs::read(&file)
-                    .map_err(|e| format!("cannot read {}: {}", file.display(), e.kind()))
+                    .map_err(|e| format!("cannot read {}: {}", file.display(), why(&e)))
             }
         }
     }
