@@ -8,7 +8,7 @@
 mod body;
 
 use super::quote;
-use crate::geometry::Geometry;
+use crate::geometry::{Appearance, Geometry};
 use body::{read_ascii, read_binary};
 
 type Res<T> = std::result::Result<T, String>;
@@ -257,6 +257,45 @@ struct Plan {
     xyz: [usize; 3],
     /// Element index and property index of the face index list.
     face: Option<(usize, usize)>,
+    /// Vertex colour: (property index, the value that means full intensity) for red, green,
+    /// blue and optionally alpha; empty when the vertices have no colour.
+    color: Vec<(usize, f64)>,
+}
+
+/// The vertex colour properties, under the common names: `red green blue [alpha]`,
+/// `r g b [a]` or `diffuse_red …`. Integers are scaled by their type's largest value
+/// (255 for uchar), floats are taken as 0–1.
+fn color_plan(el: &Element) -> Vec<(usize, f64)> {
+    let scalar = |name: &str| {
+        el.props
+            .iter()
+            .position(|p| p.name == name)
+            .and_then(|i| match el.props[i].kind {
+                Kind::Scalar(s) => Some((i, full_scale(s))),
+                Kind::List { .. } => None,
+            })
+    };
+    for prefix in ["", "diffuse_"] {
+        for names in [["red", "green", "blue", "alpha"], ["r", "g", "b", "a"]] {
+            let found: Vec<_> = names[..3]
+                .iter()
+                .filter_map(|n| scalar(&format!("{prefix}{n}")))
+                .collect();
+            if found.len() == 3 {
+                let alpha = scalar(&format!("{prefix}{}", names[3]));
+                return found.into_iter().chain(alpha).collect();
+            }
+        }
+    }
+    Vec::new()
+}
+
+fn full_scale(s: Scalar) -> f64 {
+    match s {
+        Scalar::F32 | Scalar::F64 => 1.0,
+        Scalar::I16 | Scalar::U16 => 65_535.0,
+        _ => 255.0,
+    }
 }
 
 fn plan(elements: &[Element]) -> Res<Plan> {
@@ -298,10 +337,16 @@ fn plan(elements: &[Element]) -> Res<Plan> {
             }
         }
     }
-    Ok(Plan { vertex, xyz, face })
+    let color = color_plan(el);
+    Ok(Plan {
+        vertex,
+        xyz,
+        face,
+        color,
+    })
 }
 
-pub fn parse(bytes: &[u8]) -> Res<Geometry> {
+pub fn parse(bytes: &[u8]) -> Res<(Geometry, Appearance)> {
     let header = parse_header(bytes)?;
     let plan = plan(&header.elements)?;
     let nverts = header.elements[plan.vertex].count;
@@ -323,14 +368,19 @@ pub fn parse(bytes: &[u8]) -> Res<Geometry> {
             "header only: the header declares {nverts} vertices but no data follows it"
         ));
     }
-    match header.encoding {
+    let (geometry, colors) = match header.encoding {
         Encoding::Ascii => {
             let text = std::str::from_utf8(body)
                 .map_err(|_| "ascii PLY data contains bytes that are not text".to_string())?;
             read_ascii(&header.elements, &plan, text)
         }
         Encoding::Binary { big } => read_binary(&header.elements, &plan, body, big),
-    }
+    }?;
+    let appearance = Appearance {
+        colors,
+        ..Default::default()
+    };
+    Ok((geometry, appearance))
 }
 
 /// Checks and converts one face index.
@@ -554,5 +604,34 @@ mod tests {
             "ply\nformat binary_middle_endian 1.0\nend_header\n",
         );
         assert_err(&m, "unknown PLY format");
+    }
+
+    #[test]
+    fn ply_vertex_colours_under_their_common_names() {
+        let ascii = |props: &str, rows: &str| {
+            let header = format!(
+                "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n\
+                 property float z\n{props}element face 1\nproperty list uchar int vertex_indices\n\
+                 end_header\n{rows}3 0 1 2\n"
+            );
+            let (_, look) = super::parse(header.as_bytes()).expect("parses");
+            look.colors
+        };
+        let rows = "0 0 0 255 0 51 128\n1 0 0 0 255 0 255\n0 1 0 0 0 255 0\n";
+        let props =
+            "property uchar red\nproperty uchar green\nproperty uchar blue\nproperty uchar alpha\n";
+        let c = ascii(props, rows).expect("colours");
+        assert_eq!(c[0][0], 1.0);
+        assert!((c[0][2] - 0.0331048).abs() < 1e-5);
+        assert!((c[0][3] - 128.0 / 255.0).abs() < 1e-6);
+        assert_eq!(c[1], [0.0, 1.0, 0.0, 1.0]);
+        let floats = "0 0 0 1 0 0\n1 0 0 0 0.5 0\n0 1 0 0 0 1\n";
+        let props = "property float diffuse_red\nproperty float diffuse_green\nproperty float diffuse_blue\n";
+        let c = ascii(props, floats).expect("colours");
+        assert!((c[1][1] - 0.2140411).abs() < 1e-5 && c[1][3] == 1.0);
+        let props = "property float r\nproperty float g\nproperty float b\n";
+        assert!(ascii(props, floats).is_some());
+        let props = "property float nx\nproperty float ny\nproperty float nz\n";
+        assert!(ascii(props, floats).is_none());
     }
 }
