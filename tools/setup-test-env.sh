@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Set up everything slicerig's tests need beyond the Rust toolchain:
-#   .venv/        Python venv with bpy, trimesh, numpy, pytest (tools/requirements-test.txt)
+#   .venv/        Python venv with bpy, trimesh, numpy, pillow, pytest (tools/requirements-test.txt)
 #   tools/node/   gltf-validator from npm (tools/node/package.json + package-lock.json)
 #
 # Idempotent: each part writes a stamp holding the hash of its inputs, and is skipped
