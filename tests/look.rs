@@ -370,3 +370,29 @@ fn a_textured_glb_input_keeps_its_uvs_and_image() {
         .is_some());
     let _ = std::fs::remove_dir_all(&d);
 }
+
+#[test]
+fn inspect_tells_what_of_the_look_is_kept() {
+    let run = |args: &[&str]| {
+        let o = Command::new(env!("CARGO_BIN_EXE_slicerig"))
+            .args(args)
+            .output()
+            .expect("run");
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8_lossy(&o.stdout).to_string()
+    };
+    let textured = samples().join("textured.obj");
+    let textured = textured.to_string_lossy();
+    let text = run(&["inspect", &textured]);
+    let look = text.lines().find(|l| l.starts_with("look")).unwrap_or("");
+    assert!(look.contains("UVs, 1 material (image/png)"), "{text}");
+    let json: serde_json::Value =
+        serde_json::from_str(&run(&["inspect", &textured, "--json"])).expect("json");
+    assert_eq!(json["look"]["uvs"], true);
+    assert_eq!(json["look"]["vertex_colours"], false);
+    assert_eq!(json["look"]["materials"][0]["texture"], "image/png");
+    // A plain scan has nothing to keep, and says so.
+    let plain = samples().join("scan.ply");
+    let text = run(&["inspect", &plain.to_string_lossy()]);
+    assert!(text.contains("look        none"), "{text}");
+}

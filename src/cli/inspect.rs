@@ -6,12 +6,12 @@ use super::args::ParamArgs;
 use super::ui::axis_name;
 use glam::Vec3;
 use slicerig::error::{Error, Result};
-use slicerig::geometry::Geometry;
+use slicerig::geometry::{Appearance, Geometry};
 use slicerig::pipeline::{self, Rigged};
 use std::path::Path;
 
 pub fn inspect_cmd(input: &Path, json: bool, params: &ParamArgs) -> Result<()> {
-    let g = slicerig::io::load(input)?;
+    let (g, look) = slicerig::io::load_scan(input)?;
     let (lo, hi) = bounds(&g);
     // As `rig` does with no --up/--front, weights aside.
     let opts = pipeline::RigOptions {
@@ -24,10 +24,12 @@ pub fn inspect_cmd(input: &Path, json: bool, params: &ParamArgs) -> Result<()> {
     };
     let found = pipeline::rig_of(input, &g, &opts);
     if json {
-        let v = describe_json(input, &g, (lo, hi), &found)?;
+        let mut v = describe_json(input, &g, (lo, hi), &found)?;
+        v["look"] = look_json(&look);
         println!("{}", serde_json::to_string_pretty(&v).unwrap_or_default());
     } else {
         print_geometry(input, &g, (lo, hi));
+        println!("look        {}", look_text(&look));
         if let Ok(r) = &found {
             print_rig(r);
         }
@@ -106,6 +108,50 @@ fn describe_json(
     obj.insert("joints".into(), rig.joints.len().into());
     obj.insert("self_check".into(), to_value(&r.check)?);
     Ok(v)
+}
+
+/// What the output keeps of the scan's look: colours, UVs, materials and their images.
+fn look_json(look: &Appearance) -> serde_json::Value {
+    serde_json::json!({
+        "vertex_colours": look.colors.is_some(),
+        "uvs": look.has_uvs(),
+        "materials": look.materials.iter().map(|m| serde_json::json!({
+            "name": m.name,
+            "base_colour": m.base_color,
+            "texture": m.texture.as_ref().map(|t| t.mime),
+        })).collect::<Vec<_>>(),
+        "warnings": look.warnings,
+    })
+}
+
+/// The look in a few words: `vertex colours`, `UVs, 1 material (image/png)`, `none`.
+fn look_text(look: &Appearance) -> String {
+    let mut parts: Vec<String> = Vec::new();
+    if look.colors.is_some() {
+        parts.push("vertex colours".into());
+    }
+    if look.has_uvs() {
+        parts.push("UVs".into());
+    }
+    if !look.materials.is_empty() {
+        let images: Vec<&str> = look
+            .materials
+            .iter()
+            .filter_map(|m| m.texture.as_ref().map(|t| t.mime))
+            .collect();
+        let n = look.materials.len();
+        let what = if n == 1 { "material" } else { "materials" };
+        parts.push(if images.is_empty() {
+            format!("{n} {what}, no image")
+        } else {
+            format!("{n} {what} ({})", images.join(", "))
+        });
+    }
+    if parts.is_empty() {
+        "none (the glb gets slicerig's skin colour)".into()
+    } else {
+        parts.join(", ")
+    }
 }
 
 fn vec_text(a: Vec3) -> String {
