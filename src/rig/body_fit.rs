@@ -30,15 +30,10 @@ pub fn ankles_above_the_heels(rig: &mut Rig, points: &[Vec3]) {
         if dir == Vec3::ZERO {
             continue;
         }
-        let (reach, r2) = (0.12 * h, (0.02 * h) * (0.02 * h));
         let (mut heel, mut n) = (f32::NEG_INFINITY, 0usize);
-        for p in points {
-            let d = *p - a;
-            let t = d.dot(dir);
-            if t > 0.0 && t < reach && (d - dir * t).length_squared() < r2 {
-                heel = heel.max(t);
-                n += 1;
-            }
+        for t in along_line(points, a, dir, 0.12 * h, 0.02 * h).filter(|&t| t > 0.0) {
+            heel = heel.max(t);
+            n += 1;
         }
         // A shift of more than 2 % of the height is another part in the way (a raised
         // foot pressed against the other knee), not this heel.
@@ -72,10 +67,7 @@ pub fn ankles_above_the_heels(rig: &mut Rig, points: &[Vec3]) {
 pub fn knees_mid_depth(rig: &mut Rig, points: &[Vec3]) {
     const FROM_FRONT: f32 = 0.47;
     let h = rig.height.max(f32::MIN_POSITIVE);
-    for [hip, knee, foot] in [
-        [Bone::LeftUpperLeg, Bone::LeftLowerLeg, Bone::LeftFoot],
-        [Bone::RightUpperLeg, Bone::RightLowerLeg, Bone::RightFoot],
-    ] {
+    for [hip, knee, foot] in Bone::LEGS {
         let (Some(ih), Some(ik), Some(ia)) = (rig.index(hip), rig.index(knee), rig.index(foot))
         else {
             continue;
@@ -89,10 +81,15 @@ pub fn knees_mid_depth(rig: &mut Rig, points: &[Vec3]) {
             continue;
         }
         let dir = across.normalize();
-        let (Some(front), Some(back)) = (
-            first_surface(points, k, dir, h),
-            first_surface(points, k, -dir, h),
-        ) else {
+        let (mut ahead, mut behind) = (Vec::new(), Vec::new());
+        for t in along_line(points, k, dir, 0.12 * h, 0.01 * h) {
+            if t > 0.0 {
+                ahead.push(t);
+            } else if t < 0.0 {
+                behind.push(-t);
+            }
+        }
+        let (Some(front), Some(back)) = (first_surface(ahead, h), first_surface(behind, h)) else {
             continue;
         };
         let depth = front + back;
@@ -106,19 +103,27 @@ pub fn knees_mid_depth(rig: &mut Rig, points: &[Vec3]) {
     }
 }
 
-/// How far along `dir` from `from` the surface first lies: the median distance of the
-/// points within 1 % of `h` of the ray and no more than 2 % of `h` beyond the nearest
-/// of them (none with fewer than three, or none within 12 % of `h`).
-fn first_surface(points: &[Vec3], from: Vec3, dir: Vec3, h: f32) -> Option<f32> {
-    let (reach, r2) = (0.12 * h, (0.01 * h) * (0.01 * h));
-    let mut along: Vec<f32> = points
-        .iter()
-        .filter_map(|p| {
-            let d = *p - from;
-            let t = d.dot(dir);
-            (t > 0.0 && t < reach && (d - dir * t).length_squared() < r2).then_some(t)
-        })
-        .collect();
+/// The distances along a line through `from` (unit `dir`, both ways, signed) of the
+/// points within `radius` of it and less than `reach` from `from` along it.
+fn along_line(
+    points: &[Vec3],
+    from: Vec3,
+    dir: Vec3,
+    reach: f32,
+    radius: f32,
+) -> impl Iterator<Item = f32> + '_ {
+    let r2 = radius * radius;
+    points.iter().filter_map(move |p| {
+        let d = *p - from;
+        let t = d.dot(dir);
+        (t.abs() < reach && (d - dir * t).length_squared() < r2).then_some(t)
+    })
+}
+
+/// Where the surface first lies among distances along a ray (`along`, all positive):
+/// the median of those no more than 2 % of `h` beyond the nearest (none with fewer
+/// than three).
+fn first_surface(mut along: Vec<f32>, h: f32) -> Option<f32> {
     along.sort_by(f32::total_cmp);
     let first = *along.first()?;
     let layer: Vec<f32> = along
@@ -141,12 +146,7 @@ pub fn settle_middle_joints(
     tol: f32,
 ) {
     use Bone::*;
-    for [root, mid, end] in [
-        [LeftUpperArm, LeftLowerArm, LeftHand],
-        [RightUpperArm, RightLowerArm, RightHand],
-        [LeftUpperLeg, LeftLowerLeg, LeftFoot],
-        [RightUpperLeg, RightLowerLeg, RightFoot],
-    ] {
+    for [root, mid, end] in Bone::ARMS.into_iter().chain(Bone::LEGS) {
         let (Some(ir), Some(im), Some(ie)) = (rig.index(root), rig.index(mid), rig.index(end))
         else {
             continue;
@@ -194,16 +194,11 @@ pub fn settle_middle_joints(
 mod tests {
     use super::*;
     use crate::rig::humanoid::build_rig;
-    use crate::rig::stick::stick_skeleton;
+    use crate::rig::stick::{stick_skeleton, FREE_ARM};
 
     #[test]
     fn the_ankle_sits_above_the_heel_on_the_shin_line() {
-        let sk = stick_skeleton(&[
-            Vec3::new(0.0, 1.5, 0.0),
-            Vec3::new(0.18, 1.42, 0.0),
-            Vec3::new(0.24, 1.12, 0.0),
-            Vec3::new(0.27, 0.85, 0.02),
-        ]);
+        let sk = stick_skeleton(&FREE_ARM);
         let mut rig = build_rig(&sk, Vec3::Y, Vec3::Z, 1.8);
         let at = |r: &Rig, b: Bone| r.get(b).map_or(Vec3::NAN, |j| j.position);
         let before = at(&rig, Bone::LeftFoot);
@@ -238,12 +233,7 @@ mod tests {
 
     #[test]
     fn the_knee_moves_to_its_depth_between_kneecap_and_back() {
-        let sk = stick_skeleton(&[
-            Vec3::new(0.0, 1.5, 0.0),
-            Vec3::new(0.18, 1.42, 0.0),
-            Vec3::new(0.24, 1.12, 0.0),
-            Vec3::new(0.27, 0.85, 0.02),
-        ]);
+        let sk = stick_skeleton(&FREE_ARM);
         let mut rig = build_rig(&sk, Vec3::Y, Vec3::Z, 1.8);
         let i = rig.index(Bone::LeftLowerLeg).unwrap_or(0);
         let knee = rig.joints[i].position;

@@ -267,12 +267,7 @@ fn elbow_corner(pl: &Polyline, s_end: f32, h: f32) -> Option<(f32, Vec3)> {
         if s_end + hi * h > pl.length() {
             return None;
         }
-        let pts: Vec<Vec3> = (0..=8)
-            .map(|k| pl.at(s_end + (lo + (hi - lo) * k as f32 / 8.0) * h))
-            .collect();
-        let fit = crate::skeleton::normalize::pca(&pts);
-        let u = fit.axes[0];
-        (u.is_finite() && fit.eigenvalues[0] > 0.0).then_some((fit.mean, u))
+        pl.line_through((0..=8).map(|k| s_end + (lo + (hi - lo) * k as f32 / 8.0) * h))
     };
     let (c1, u1) = axis(0.03, 0.10)?;
     let (c2, u2) = axis(0.18, 0.25)?;
@@ -429,15 +424,11 @@ fn on_lower_axis(pl: &Polyline, s_end: f32, h: f32) -> Vec3 {
     if s_end + 0.14 * h > pl.length() {
         return at;
     }
-    let shin: Vec<Vec3> = (0..=8)
-        .map(|k| pl.at(s_end + (0.04 + 0.0125 * k as f32) * h))
-        .collect();
-    let axis = crate::skeleton::normalize::pca(&shin);
-    let (c, u) = (axis.mean, axis.axes[0]);
-    if !u.is_finite() || axis.eigenvalues[0] <= 0.0 {
-        return at;
+    let shin = (0..=8).map(|k| s_end + (0.04 + 0.0125 * k as f32) * h);
+    match pl.line_through(shin) {
+        Some((c, u)) => c + u * (at - c).dot(u),
+        None => at,
     }
-    c + u * (at - c).dot(u)
 }
 
 /// The hip joints lie on either side of the midline between them, at the half-width
@@ -487,7 +478,7 @@ fn two_bone_middle(root: Vec3, end: Vec3, upper: f32, lower: f32, pole: Vec3) ->
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::rig::stick::stick_skeleton;
+    use crate::rig::stick::{stick_skeleton, FREE_ARM};
 
     #[test]
     fn the_corner_into_the_foot_moves_onto_the_shin_line() {
@@ -540,12 +531,7 @@ mod tests {
             |rig: &Rig, b: Bone| rig.joints.iter().find(|j| j.bone == b).map(|j| j.position);
         // Free: out from the neck, down to the hand. Against the torso: its chain
         // begins at the elbow and joins the torso at the waist.
-        let free = [
-            v(0.0, 1.5, 0.0),
-            v(0.18, 1.42, 0.0),
-            v(0.24, 1.12, 0.0),
-            v(0.27, 0.85, 0.02),
-        ];
+        let free = FREE_ARM;
         let pressed = [v(0.0, 1.08, 0.0), v(0.24, 1.12, 0.0), v(0.27, 0.85, 0.02)];
         let rig = |arm: &[Vec3]| build_rig(&stick_skeleton(arm), Vec3::Y, Vec3::Z, 1.8);
         let (a, b) = (rig(&free), rig(&pressed));

@@ -30,6 +30,16 @@ pub enum Bone {
 }
 
 impl Bone {
+    /// Each arm's root, middle and end joint (shoulder, elbow, wrist), the left first.
+    pub const ARMS: [[Bone; 3]; 2] = [
+        [Bone::LeftUpperArm, Bone::LeftLowerArm, Bone::LeftHand],
+        [Bone::RightUpperArm, Bone::RightLowerArm, Bone::RightHand],
+    ];
+    /// Each leg's root, middle and end joint (hip, knee, ankle), the left first.
+    pub const LEGS: [[Bone; 3]; 2] = [
+        [Bone::LeftUpperLeg, Bone::LeftLowerLeg, Bone::LeftFoot],
+        [Bone::RightUpperLeg, Bone::RightLowerLeg, Bone::RightFoot],
+    ];
     pub const ALL: [Bone; 21] = [
         Bone::Hips,
         Bone::Spine,

@@ -51,6 +51,14 @@ impl Polyline {
             .min_by(|a, b| a.0.total_cmp(&b.0))
             .map(|(_, s)| s)
     }
+    /// The straight line fitted (PCA) to the points at arc lengths `arcs`: a point on it
+    /// (their mean) and its unit direction; none when the points give no direction.
+    pub(crate) fn line_through(&self, arcs: impl IntoIterator<Item = f32>) -> Option<(Vec3, Vec3)> {
+        let pts: Vec<Vec3> = arcs.into_iter().map(|s| self.at(s)).collect();
+        let fit = crate::skeleton::normalize::pca(&pts);
+        let u = fit.axes[0];
+        (u.is_finite() && fit.eigenvalues[0] > 0.0).then_some((fit.mean, u))
+    }
     /// The point at arc length `s` (clamped; extrapolated linearly past the ends).
     pub(crate) fn at(&self, s: f32) -> Vec3 {
         let n = self.pts.len();

@@ -3,6 +3,15 @@
 use crate::skeleton::graph::{Chain, CurveSkeleton};
 use glam::Vec3;
 
+/// A left arm hanging free: out from the base of the neck, down past the shoulder to the
+/// hand (the line [`stick_skeleton`] gives its right arm, mirrored).
+pub(crate) const FREE_ARM: [Vec3; 4] = [
+    Vec3::new(0.0, 1.5, 0.0),
+    Vec3::new(0.18, 1.42, 0.0),
+    Vec3::new(0.24, 1.12, 0.0),
+    Vec3::new(0.27, 0.85, 0.02),
+];
+
 /// A standing stick skeleton 1.8 tall (y up, z front, +x left). `left_arm` is the
 /// left arm's line from the torso out; the right arm hangs free.
 pub(crate) fn stick_skeleton(left_arm: &[Vec3]) -> CurveSkeleton {

@@ -153,41 +153,29 @@ pub(super) fn bend_checks(rig: &Rig) -> Vec<Check> {
     let (h, pos) = height_and_pos(rig);
     let shape = |[a, b, c]: [Bone; 3]| limb_shape(pos(a), pos(b), pos(c));
     let mut fold = 180.0f32;
-    for arm in [
-        [Bone::LeftUpperArm, Bone::LeftLowerArm, Bone::LeftHand],
-        [Bone::RightUpperArm, Bone::RightLowerArm, Bone::RightHand],
-    ] {
+    for arm in Bone::ARMS {
         let upper = pos(arm[1]) - pos(arm[0]);
         // Hanging: the elbow below the shoulder by more than half the bone.
         if upper.dot(rig.up) < -0.5 * upper.length() && upper.length() > 0.02 * h {
             fold = fold.min(shape(arm).0);
         }
     }
-    let thigh = [
-        [Bone::LeftUpperLeg, Bone::LeftLowerLeg, Bone::LeftFoot],
-        [Bone::RightUpperLeg, Bone::RightLowerLeg, Bone::RightFoot],
-    ]
-    .map(|leg| shape(leg).1)
-    .into_iter()
-    .fold(0.0f32, f32::max);
+    let thigh = Bone::LEGS
+        .map(|leg| shape(leg).1)
+        .into_iter()
+        .fold(0.0f32, f32::max);
     // The upper arm over the forearm, the one furthest from 1 (as a factor either way).
-    let arm_ratio = [
-        [Bone::LeftUpperArm, Bone::LeftLowerArm, Bone::LeftHand],
-        [Bone::RightUpperArm, Bone::RightLowerArm, Bone::RightHand],
-    ]
-    .map(|arm| shape(arm).1)
-    .into_iter()
-    .max_by(|a, b| a.ln().abs().total_cmp(&b.ln().abs()))
-    .unwrap_or(1.0);
+    let arm_ratio = Bone::ARMS
+        .map(|arm| shape(arm).1)
+        .into_iter()
+        .max_by(|a, b| a.ln().abs().total_cmp(&b.ln().abs()))
+        .unwrap_or(1.0);
     let arm_factor = arm_ratio.ln().abs().exp();
     // Each arm's upper arm and forearm together, over the height.
-    let arm_bones = [
-        [Bone::LeftUpperArm, Bone::LeftLowerArm, Bone::LeftHand],
-        [Bone::RightUpperArm, Bone::RightLowerArm, Bone::RightHand],
-    ]
-    .map(|[a, b, c]| ((pos(a) - pos(b)).length() + (pos(c) - pos(b)).length()) / h)
-    .into_iter()
-    .fold(f32::INFINITY, f32::min);
+    let arm_bones = Bone::ARMS
+        .map(|[a, b, c]| ((pos(a) - pos(b)).length() + (pos(c) - pos(b)).length()) / h)
+        .into_iter()
+        .fold(f32::INFINITY, f32::min);
     vec![
         at_least(
             "arm_bones_long_enough",

@@ -384,12 +384,7 @@ mod tests {
     /// and its rig (1.8 tall, y up, z front, +x left).
     fn stick_body() -> (CurveSkeleton, Grid, Vec<f32>, Rig) {
         let v = Vec3::new;
-        let free = [
-            v(0.0, 1.5, 0.0),
-            v(0.18, 1.42, 0.0),
-            v(0.24, 1.12, 0.0),
-            v(0.27, 0.85, 0.02),
-        ];
+        let free = crate::rig::stick::FREE_ARM;
         let mut sk = crate::rig::stick::stick_skeleton(&free);
         // Thighs thicker than arms, as on a person.
         for n in &mut sk.nodes {
@@ -472,12 +467,7 @@ mod tests {
                 .find(|c| c.name == "arms_reach_the_hands")
                 .map(|c| (c.passed, c.value))
         };
-        let whole = [
-            v(0.0, 1.5, 0.0),
-            v(0.18, 1.42, 0.0),
-            v(0.24, 1.12, 0.0),
-            v(0.27, 0.85, 0.02),
-        ];
+        let whole = crate::rig::stick::FREE_ARM;
         let (ok, full) = reach(&whole).unwrap_or((false, 0.0));
         assert!(ok, "{full}");
         // The arm ends at the elbow: forearm and hand fused to the hip and cut away.
