@@ -37,13 +37,19 @@ pub const MIN_POINTS: usize = 100;
 /// or wrong, by sniffing the content ("ply\n" magic, "glTF" magic, "v " lines for OBJ,
 /// numeric columns for xyz). The result has passed [`validate`].
 pub fn load(path: &Path) -> Result<Geometry> {
-    load_scan(path).map(|(geometry, _)| geometry)
+    read(path, false).map(|(geometry, _)| geometry)
 }
 
 /// Reads a scan as [`load`] does, with its look: vertex colours, texture coordinates and
 /// materials when the file has them (an OBJ's material libraries and textures are read from
 /// beside it; what cannot be read becomes a warning in the [`Appearance`]).
 pub fn load_scan(path: &Path) -> Result<(Geometry, Appearance)> {
+    read(path, true)
+}
+
+/// [`load_scan`]; without `look`, an OBJ's material libraries and textures are not read
+/// (the shape alone needs none of them).
+fn read(path: &Path, look: bool) -> Result<(Geometry, Appearance)> {
     let bytes = read_file(path)?;
     if bytes.iter().all(u8::is_ascii_whitespace) {
         let msg = if bytes.is_empty() {
@@ -56,8 +62,13 @@ pub fn load_scan(path: &Path) -> Result<(Geometry, Appearance)> {
     let plain = |g: Geometry| (g, Appearance::default());
     let (geometry, appearance) = match detect(path, &bytes) {
         Ok(Format::Ply) => ply::parse(&bytes),
-        Ok(Format::Obj) => obj::parse(&String::from_utf8_lossy(&bytes))
-            .map(|scan| mtl::appearance(scan, path.parent())),
+        Ok(Format::Obj) => obj::parse(&String::from_utf8_lossy(&bytes)).map(|scan| {
+            if look {
+                mtl::appearance(scan, path.parent())
+            } else {
+                plain(scan.geometry)
+            }
+        }),
         Ok(Format::Gltf) => gltf::parse(&bytes, path.parent()),
         Ok(Format::Xyz) => xyz::parse(&String::from_utf8_lossy(&bytes)).map(plain),
         Err(msg) => Err(msg),
