@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Set up everything slicerig's tests need beyond the Rust toolchain:
 #   .venv/        Python venv with bpy, trimesh, numpy, pillow, pytest (tools/requirements-test.txt)
-#   tools/node/   gltf-validator from npm (tools/node/package.json + package-lock.json)
+#   tools/node/   gltf-validator, three, @pixiv/three-vrm from npm (tools/node/package.json + package-lock.json)
 #
 # Idempotent: each part writes a stamp holding the hash of its inputs, and is skipped
 # while the stamp still matches, so a warm run takes well under a second.
@@ -83,7 +83,7 @@ setup_node() {
         return
     fi
 
-    log "installing gltf-validator into tools/node"
+    log "installing gltf-validator, three and three-vrm into tools/node"
     if [[ -f "$NODE_DIR/package-lock.json" ]]; then
         (cd "$NODE_DIR" && npm ci --no-audit --no-fund --loglevel=error) || die "npm ci in tools/node failed"
     else
@@ -94,6 +94,8 @@ setup_node() {
     fi
     (cd "$NODE_DIR" && node -e 'const v = require("gltf-validator"); if (typeof v.validateBytes !== "function") process.exit(1); console.log("setup-test-env: gltf-validator", v.version())') \
         || die "gltf-validator does not load from tools/node"
+    (cd "$NODE_DIR" && node --input-type=module -e 'import * as T from "three"; import { VRMLoaderPlugin } from "@pixiv/three-vrm"; console.log("setup-test-env: three", T.REVISION, typeof VRMLoaderPlugin)') \
+        || die "three / three-vrm do not load from tools/node"
     printf '%s' "$want" > "$NODE_STAMP"
 }
 
