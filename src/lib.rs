@@ -13,6 +13,7 @@ pub mod error;
 pub mod export;
 pub mod geometry;
 pub mod io;
+pub mod motion;
 pub mod pipeline;
 pub mod rig;
 pub mod skeleton;

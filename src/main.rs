@@ -10,6 +10,7 @@ use cli::ui::{self, count, file_name, Ui};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use slicerig::batch::{self, BatchOptions, Record};
 use slicerig::error::{Error, Result};
+use slicerig::motion::Motion;
 use slicerig::pipeline::{self, RigOptions, RigOutput};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -69,10 +70,30 @@ enum Cmd {
         /// agree with it).
         #[arg(long, value_enum)]
         format: Option<FormatArg>,
+        /// A motion capture clip (.bvh) to retarget onto the rig: the glb carries it as
+        /// an animation.
+        #[arg(long, value_name = "CLIP.bvh")]
+        motion: Option<PathBuf>,
         #[command(flatten)]
         rig: RigArgs,
         #[command(flatten)]
         common: Common,
+    },
+    /// Retarget a motion capture clip onto a rig slicerig made and write the glb with
+    /// the clip as an animation (the rig's own file is left as it is).
+    #[command(after_help = EXIT_CODES)]
+    Animate {
+        /// A rigged .glb written by `slicerig rig` (any naming preset).
+        rig: PathBuf,
+        /// The clip: .bvh (CMU, Mixamo, MakeHuman, Unreal-style skeletons; mapped by
+        /// their shape, not their names).
+        clip: PathBuf,
+        /// Output .glb.
+        #[arg(short, long)]
+        output: PathBuf,
+        /// Overwrite an existing output.
+        #[arg(long)]
+        force: bool,
     },
     /// Rig every scan of a folder or a glob into OUTDIR/<stem>.glb, in parallel, and
     /// write OUTDIR/report.jsonl (one JSON line per input).
@@ -116,12 +137,22 @@ fn write_json_atomic(path: &Path, v: &serde_json::Value, force: bool) -> Result<
     batch::write_atomic(path, text.as_bytes(), force)
 }
 
+/// The files named on `rig`'s command line.
+struct RigFiles<'a> {
+    input: &'a Path,
+    output: &'a Path,
+    skeleton_json: Option<&'a Path>,
+    format: Option<FormatArg>,
+    motion: Option<&'a Path>,
+}
+
 /// What `rig` was asked to write.
 struct RigJob<'a> {
     input: &'a Path,
     output: &'a Path,
     skeleton_json: Option<&'a Path>,
     format: FormatArg,
+    motion: Option<Motion>,
     opts: RigOptions,
     common: &'a Common,
 }
@@ -129,15 +160,16 @@ struct RigJob<'a> {
 impl<'a> RigJob<'a> {
     /// Everything that can be refused without reading the scan is refused here: a
     /// folder as input, a format the output's name contradicts, a `--debug-dir` that is
-    /// a file, existing outputs, contradictory directions.
-    fn new(
-        input: &'a Path,
-        output: &'a Path,
-        skeleton_json: Option<&'a Path>,
-        format: Option<FormatArg>,
-        rig: &RigArgs,
-        common: &'a Common,
-    ) -> Result<Self> {
+    /// a file, existing outputs, contradictory directions, a clip that cannot be read or
+    /// mapped onto a human.
+    fn new(files: RigFiles<'a>, rig: &RigArgs, common: &'a Common) -> Result<Self> {
+        let RigFiles {
+            input,
+            output,
+            skeleton_json,
+            format,
+            motion,
+        } = files;
         checks::not_a_directory(input)?;
         // Writing over the scan is the first thing to refuse, whatever the name says.
         batch::check_not_input(input, output)?;
@@ -148,11 +180,22 @@ impl<'a> RigJob<'a> {
             batch::check_output(input, sj, common.force)?;
         }
         let opts = rig.options(common.params.params(), input)?;
+        let motion = match motion {
+            Some(clip) if format != FormatArg::Glb => {
+                return Err(Error::bad_input(
+                    clip,
+                    "--motion needs a .glb output: a BVH rest skeleton carries no animation",
+                ))
+            }
+            Some(clip) => Some(Motion::read(clip)?),
+            None => None,
+        };
         Ok(RigJob {
             input,
             output,
             skeleton_json,
             format,
+            motion,
             opts,
             common,
         })
@@ -172,7 +215,14 @@ impl<'a> RigJob<'a> {
         pb.set_message(format!("writing {}", self.output.display()));
         let t = Instant::now();
         match self.format {
-            FormatArg::Glb => pipeline::write_rig_glb(out, self.input, self.output, opts, force)?,
+            FormatArg::Glb => pipeline::write_animated_glb(
+                out,
+                self.input,
+                self.output,
+                opts,
+                force,
+                self.motion.as_ref(),
+            )?,
             FormatArg::Bvh => pipeline::write_rig_bvh(out, self.output, opts, force)?,
         }
         extra.push(("write output", t.elapsed().as_secs_f64()));
@@ -207,17 +257,10 @@ impl<'a> RigJob<'a> {
     }
 }
 
-fn rig_cmd(
-    ui: &Ui,
-    input: &Path,
-    output: &Path,
-    skeleton_json: Option<&Path>,
-    format: Option<FormatArg>,
-    rig: &RigArgs,
-    common: &Common,
-) -> Result<()> {
+fn rig_cmd(ui: &Ui, files: RigFiles, rig: &RigArgs, common: &Common) -> Result<()> {
     let start = Instant::now();
-    let job = RigJob::new(input, output, skeleton_json, format, rig, common)?;
+    let input = files.input;
+    let job = RigJob::new(files, rig, common)?;
     let pb = ui.spinner();
     pb.set_message(format!(
         "{}: reading, slicing, rigging, weighting",
@@ -403,18 +446,25 @@ fn run(cli: Cli) -> Result<i32> {
             output,
             skeleton_json,
             format,
+            motion,
             rig,
             common,
-        } => rig_cmd(
-            &ui,
-            input,
+        } => {
+            let files = RigFiles {
+                input,
+                output,
+                skeleton_json: skeleton_json.as_deref(),
+                format: *format,
+                motion: motion.as_deref(),
+            };
+            rig_cmd(&ui, files, rig, common).map(|_| 0)
+        }
+        Cmd::Animate {
+            rig,
+            clip,
             output,
-            skeleton_json.as_deref(),
-            *format,
-            rig,
-            common,
-        )
-        .map(|_| 0),
+            force,
+        } => animate_cmd(&ui, rig, clip, output, *force).map(|_| 0),
         Cmd::Batch {
             inputs,
             output,
@@ -440,4 +490,38 @@ fn main() -> ExitCode {
             ExitCode::from(e.exit_code() as u8)
         }
     }
+}
+
+/// `animate`: a rig already written, a clip retargeted onto it, a new glb.
+fn animate_cmd(ui: &Ui, rig: &Path, clip: &Path, output: &Path, force: bool) -> Result<()> {
+    let start = Instant::now();
+    checks::not_a_directory(rig)?;
+    batch::check_not_input(rig, output)?;
+    batch::check_not_input(clip, output)?;
+    if !output
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("glb"))
+    {
+        return Err(Error::bad_input(output, "-o must end in .glb"));
+    }
+    batch::check_output(rig, output, force)?;
+    let motion = Motion::read(clip)?;
+    if ui.verbose {
+        for line in motion.map.describe(&motion.clip) {
+            eprintln!("{}: {line}", file_name(clip));
+        }
+    }
+    let bytes = slicerig::io::read_file(rig)?;
+    let glb = slicerig::export::with_animation(&bytes, &motion)
+        .map_err(|why| Error::bad_input(rig, format!("cannot animate this rig: {why}")))?;
+    slicerig::export::write_atomic(output, &glb, force)?;
+    let frames = motion.clip.frames.len();
+    ui.summary(&format!(
+        "wrote {} — {} of {:.1} s retargeted, {:.1} s",
+        output.display(),
+        count(frames, "frame", "frames"),
+        motion.clip.duration(),
+        start.elapsed().as_secs_f64()
+    ));
+    Ok(())
 }

@@ -4,13 +4,14 @@ use crate::error::{Error, Result};
 use crate::export::{self, ExportJoint, ExportScene};
 use crate::geometry::{Appearance, Geometry};
 use crate::io;
+use crate::motion::{retarget, Motion, Target, TargetBone};
 use crate::rig::check::{self, RigCheck};
 use crate::rig::skin;
-use crate::rig::{self, Naming, Rig};
+use crate::rig::{self, Bone, Naming, Rig};
 use crate::skeleton::normalize::{self, BodyFrame};
 use crate::skeleton::seams::{self, Seam, SurfaceGraph};
 use crate::skeleton::{self, SkeletonParams, SkeletonResult};
-use glam::{Mat3, Vec3};
+use glam::{Mat3, Mat4, Vec3};
 use std::path::Path;
 
 /// Points a mesh is sampled with for slicing: a mesh's own vertices are dense on the
@@ -360,6 +361,38 @@ pub fn write_rig_glb(
     opts: &RigOptions,
     force: bool,
 ) -> Result<()> {
+    write_animated_glb(out, source, dest, opts, force, None)
+}
+
+/// The rig's bones at rest as a retargeting target (output frame, the glb's node rotations).
+pub fn motion_target(joints: &[ExportJoint], bones: &[Bone]) -> Target {
+    let rest = export::joint_world_rotations(joints);
+    Target {
+        bones: joints
+            .iter()
+            .zip(bones)
+            .zip(rest)
+            .map(|((j, &bone), rest)| TargetBone {
+                bone,
+                parent: j.parent,
+                head: j.head,
+                tail: j.tail,
+                rest,
+            })
+            .collect(),
+        root_parent: Mat4::IDENTITY,
+    }
+}
+
+/// Writes the rig as a skinned glb, with `motion` retargeted onto it as an animation.
+pub fn write_animated_glb(
+    out: &RigOutput,
+    source: &Path,
+    dest: &Path,
+    opts: &RigOptions,
+    force: bool,
+    motion: Option<&Motion>,
+) -> Result<()> {
     let (r, scale, origin, offset) = output_transform(out, opts.frame);
     let map = |p: Vec3| r * (p - origin) * scale + offset;
     let mut geometry = out.geometry.clone();
@@ -382,6 +415,19 @@ pub fn write_rig_glb(
     let (unit, to_m) = match opts.frame {
         OutFrame::Input => (out.skeleton.unit, out.skeleton.to_metres),
         OutFrame::Gltf => ("m", 1.0),
+    };
+    let animation = match motion {
+        Some(m) => {
+            let bones: Vec<Bone> = out.rig.joints.iter().map(|j| j.bone).collect();
+            let target = motion_target(&joints, &bones);
+            Some(retarget(&m.clip, &m.map, &target).map_err(|why| {
+                Error::Internal(format!(
+                    "cannot retarget {} onto the rig: {why}",
+                    m.clip.name
+                ))
+            })?)
+        }
+        None => None,
     };
     let confidences: serde_json::Map<String, serde_json::Value> = out
         .rig
@@ -417,6 +463,7 @@ pub fn write_rig_glb(
         generator: format!("slicerig {}", env!("CARGO_PKG_VERSION")),
         extras,
         appearance: (!out.appearance.is_plain()).then_some(&out.appearance),
+        animation: animation.as_ref(),
     };
     export::write_glb(dest, &scene, force)
 }

@@ -10,6 +10,7 @@ use json::accessor::{ComponentType, Type};
 use json::buffer::Target;
 use json::validation::{Checked, Checked::Valid, USize64};
 
+use super::animation;
 use super::look::{self, Layout};
 use super::{joint_world_rotations, ExportJoint, ExportScene};
 use crate::error::{Error, Result};
@@ -57,6 +58,10 @@ pub fn to_glb(scene: &ExportScene) -> Result<Vec<u8>> {
         name: Some(format!("{}_skin", scene.mesh_name)),
         skeleton: Some(node_of_joint(0)),
     });
+    if let Some(anim) = scene.animation {
+        let nodes: Vec<_> = (0..joints.len()).map(node_of_joint).collect();
+        animation::add_animation(&mut root, &mut bin, anim, &nodes, 0);
+    }
     let mesh_node = root.push(json::Node {
         name: Some(format!("{}_mesh", scene.mesh_name)),
         mesh: Some(mesh),
@@ -391,11 +396,15 @@ fn finish(mut root: json::Root, bin: BinBuilder) -> Result<Vec<u8>> {
         extensions: None,
         extras: None,
     });
+    finish_parts(&root, &data)
+}
 
-    let mut text = serde_json::to_vec(&root)
+/// The glb container around a finished document and its (padded) binary chunk.
+pub(super) fn finish_parts(root: &json::Root, data: &[u8]) -> Result<Vec<u8>> {
+    let mut text = serde_json::to_vec(root)
         .map_err(|e| Error::Internal(format!("cannot encode the glTF JSON: {e}")))?;
     pad_to_4(&mut text, b' ');
-    glb_container(&text, &data)
+    glb_container(&text, data)
 }
 
 /// Checks the invariants the exporter relies on; any failure is a bug upstream.
@@ -531,13 +540,13 @@ fn vec3_bytes(v: &[Vec3]) -> Vec<u8> {
 }
 
 /// A JSON number holding exactly the f32 value (so min/max match the stored data bit for bit).
-fn number(x: f32) -> serde_json::Value {
+pub(super) fn number(x: f32) -> serde_json::Value {
     serde_json::Number::from_f64(f64::from(x))
         .map(serde_json::Value::Number)
         .unwrap_or(serde_json::Value::Null)
 }
 
-fn accessor(
+pub(super) fn accessor(
     view: json::Index<json::buffer::View>,
     count: usize,
     component: ComponentType,
@@ -576,6 +585,11 @@ pub(super) struct BinBuilder {
 }
 
 impl BinBuilder {
+    /// A builder that appends after an existing binary chunk and its views.
+    pub(super) fn continuing(data: Vec<u8>, views: Vec<json::buffer::View>) -> Self {
+        BinBuilder { data, views }
+    }
+
     pub(super) fn view(
         &mut self,
         bytes: Vec<u8>,
@@ -597,7 +611,7 @@ impl BinBuilder {
     }
 
     /// The padded data and its views.
-    fn finish(mut self) -> (Vec<u8>, Vec<json::buffer::View>) {
+    pub(super) fn finish(mut self) -> (Vec<u8>, Vec<json::buffer::View>) {
         pad_to_4(&mut self.data, 0);
         (self.data, self.views)
     }

@@ -14,12 +14,15 @@
 //! importers that build bones from nodes lay them along the limbs. Each leaf joint has an extra
 //! child node `<name>_end` at its tail that is not part of the skin.
 
+mod animation;
+mod append;
 pub mod bvh;
 mod gltf;
 mod look;
 #[cfg(test)]
 mod verify;
 
+pub use append::with_animation;
 pub use gltf::to_glb;
 
 use std::fs;
@@ -63,6 +66,8 @@ pub struct ExportScene<'a> {
     pub extras: serde_json::Value,
     /// The scan's colours, UVs and materials (for the input vertices), when it has any.
     pub appearance: Option<&'a Appearance>,
+    /// A retargeted clip, its bones in the order of `joints`.
+    pub animation: Option<&'a crate::motion::Animation>,
 }
 
 /// Below this length (the sine of the angle to the bone) a direction is too close to the bone

@@ -147,6 +147,7 @@ pub(super) fn scene<'a>(
         generator: "slicerig test".to_string(),
         extras: serde_json::json!({"height": 1.85, "source": "synthetic"}),
         appearance: None,
+        animation: None,
     }
 }
 

@@ -14,6 +14,7 @@
 //! Positions are kept in file order and count (OBJ and PLY vertices are never reordered,
 //! deduplicated or dropped), because the rig is written back onto the input's vertices.
 
+mod bvh;
 mod gltf;
 mod mtl;
 mod obj;
@@ -23,6 +24,7 @@ mod sample;
 mod tests;
 mod xyz;
 
+pub use bvh::read_bvh;
 pub use sample::sample_surface;
 
 use std::path::Path;
@@ -136,13 +138,13 @@ enum Format {
 
 const KNOWN_EXTENSIONS: &str = "ply, obj, glb, gltf, xyz, pts, csv, txt, asc";
 
-fn read_file(path: &Path) -> Result<Vec<u8>> {
+pub fn read_file(path: &Path) -> Result<Vec<u8>> {
     use std::io::ErrorKind;
     std::fs::read(path).map_err(|e| {
         let msg = match e.kind() {
             ErrorKind::NotFound => "file not found".to_string(),
             ErrorKind::PermissionDenied => "cannot read the file: permission denied".to_string(),
-            ErrorKind::IsADirectory => "is a directory, not a scan file".to_string(),
+            ErrorKind::IsADirectory => "is a directory, not a file".to_string(),
             _ => format!("cannot read the file: {e}"),
         };
         Error::bad_input(path, msg)
