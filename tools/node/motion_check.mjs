@@ -19,7 +19,11 @@ if (gltf.animations.length === 0) {
 const clip = gltf.animations[0];
 const scene = gltf.scene;
 const mixer = new THREE.AnimationMixer(scene);
-mixer.clipAction(clip).play();
+// Played once and held at the end, so the last frame is the clip's last, not its first again.
+const action = mixer.clipAction(clip);
+action.setLoop(THREE.LoopOnce, 1);
+action.clampWhenFinished = true;
+action.play();
 
 let skinned = null;
 scene.traverse((o) => { if (o.isSkinnedMesh && !skinned) skinned = o; });
