@@ -30,7 +30,7 @@ from bpy_extras.io_utils import ImportHelper
 
 from . import binary, build
 from .binary import SlicerigError
-from .glb import Glb, GlbError, SkinnedMesh
+from .glb import Glb, GlbError, SkinnedMesh, first_animation
 
 ADDON_ID = __package__
 
@@ -108,8 +108,17 @@ class RigOptions:
         soft_max=256,
     )
 
+    motion_path: StringProperty(
+        name="Motion",
+        description="A motion capture clip (.bvh) to retarget onto the rig: the armature gets it as an action",
+        subtype="FILE_PATH",
+        default="",
+    )
+
     def rig_args(self) -> list[str]:
         args = ["--naming", self.naming, "--layers", str(self.layers), "--force"]
+        if self.motion_path:
+            args += ["--motion", bpy.path.abspath(self.motion_path)]
         if self.up_axis != "auto":
             args += ["--up", self.up_axis]
         if self.front_axis != "auto":
@@ -123,6 +132,7 @@ class RigOptions:
         layout.prop(self, "up_axis")
         layout.prop(self, "front_axis")
         layout.prop(self, "layers")
+        layout.prop(self, "motion_path")
 
 
 class _Progress:
@@ -150,7 +160,9 @@ def _run_rig(context, input_path, out_dir, stem, args, progress, frame):
     cmd = ["rig", input_path, "-o", glb_path, "--frame", frame, "--skeleton-json", json_path, *args]
     binary.run(program, cmd, progress=progress, span=(0.1, 0.7))
     try:
-        skinned = SkinnedMesh(Glb(glb_path))
+        glb = Glb(glb_path)
+        skinned = SkinnedMesh(glb)
+        skinned.animation = first_animation(glb)
     except (GlbError, KeyError, IndexError) as exc:
         raise SlicerigError(f"slicerig: cannot read its output {glb_path}: {exc}") from None
     joints = build.load_skeleton(json_path)
@@ -225,6 +237,8 @@ class SLICERIG_OT_import_scan(bpy.types.Operator, ImportHelper, RigOptions):
                 made.append(body)
                 build.assign_weights(body, skinned)
                 build.attach(body, arm)
+                if skinned.animation is not None:
+                    build.apply_animation(arm, skinned.animation, context.scene.render.fps / context.scene.render.fps_base)
             except BaseException:
                 _remove(made)
                 raise
@@ -296,6 +310,8 @@ class SLICERIG_OT_auto_rig(bpy.types.Operator, RigOptions):
             progress(0.85)
             build.assign_weights(obj, skinned)
             build.attach(obj, arm)
+            if skinned.animation is not None:
+                build.apply_animation(arm, skinned.animation, context.scene.render.fps / context.scene.render.fps_base)
             progress(1.0)
         context.view_layer.objects.active = obj
         obj.select_set(True)

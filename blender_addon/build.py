@@ -233,3 +233,61 @@ def create_mesh_object(collection, name: str, skinned: SkinnedMesh, transform):
     obj = bpy.data.objects.new(name, mesh)
     collection.objects.link(obj)
     return obj
+
+
+def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Hamilton products of (n, 4) wxyz quaternions."""
+    aw, ax, ay, az = a.T
+    bw, bx, by, bz = b.T
+    return np.stack(
+        [
+            aw * bw - ax * bx - ay * by - az * bz,
+            aw * bx + ax * bw + ay * bz - az * by,
+            aw * by - ax * bz + ay * bw + az * bx,
+            aw * bz + ax * by - ay * bx + az * bw,
+        ],
+        axis=1,
+    )
+
+
+def _rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Rotates the (n, 3) vectors v by the unit wxyz quaternion q."""
+    w, u = q[0], q[1:]
+    t = 2.0 * np.cross(u, v)
+    return v + w * t + np.cross(u, t)
+
+
+def apply_animation(arm, anim: dict, fps: float) -> None:
+    """The glb's animation as an action on the armature: each bone's pose is its node's
+    animated local rotation relative to the node's rest (slicerig's bones keep the nodes'
+    local frames), the hips' location its travel in its own rest frame."""
+    action = bpy.data.actions.new(f"{arm.name}|{anim['name']}")
+    arm.animation_data_create()
+    arm.animation_data.action = action
+    frames = 1.0 + np.asarray(anim["times"], dtype=np.float64) * fps
+    for name, track in anim["tracks"].items():
+        pose_bone = arm.pose.bones.get(name)
+        if pose_bone is None:
+            continue
+        rest_xyzw, rest_t = anim["rest"][name]
+        rest_inv = np.array([rest_xyzw[3], -rest_xyzw[0], -rest_xyzw[1], -rest_xyzw[2]])
+        values = {}
+        if "rotation" in track:
+            r = track["rotation"].astype(np.float64)
+            wxyz = np.column_stack([r[:, 3], r[:, 0], r[:, 1], r[:, 2]])
+            pose_bone.rotation_mode = "QUATERNION"
+            values["rotation_quaternion"] = _quat_mul(np.repeat(rest_inv[None], len(r), 0), wxyz)
+        if "translation" in track:
+            delta = track["translation"].astype(np.float64) - rest_t
+            values["location"] = _rotate(rest_inv, delta)
+        for prop, data in values.items():
+            path = f'pose.bones["{name}"].{prop}'
+            for axis in range(data.shape[1]):
+                curve = action.fcurve_ensure_for_datablock(arm, path, index=axis)
+                curve.keyframe_points.add(len(frames))
+                curve.keyframe_points.foreach_set("co", np.column_stack([frames, data[:, axis]]).ravel())
+                for key in curve.keyframe_points:
+                    key.interpolation = "LINEAR"
+                curve.update()
+    scene = bpy.context.scene
+    scene.frame_start, scene.frame_end = 1, int(np.ceil(frames[-1]))

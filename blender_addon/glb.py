@@ -153,3 +153,33 @@ class SkinnedMesh:
                 continue
             w = np.where(mask[rows], self.weights[rows], 0.0).sum(axis=1)
             yield name, rows, w.astype(np.float32)
+
+
+def first_animation(glb: Glb):
+    """The glb's first animation as plain arrays, or None: {"name", "times",
+    "tracks": {node name: {"rotation": (n, 4) xyzw, "translation": (n, 3)}},
+    "rest": {node name: (rotation xyzw, translation)}}."""
+    animations = glb.doc.get("animations") or []
+    if not animations:
+        return None
+    anim = animations[0]
+    names = glb.node_names()
+    nodes = glb.doc.get("nodes", [])
+    tracks: dict = {}
+    times = None
+    for channel in anim.get("channels", []):
+        target = channel.get("target", {})
+        path = target.get("path")
+        if path not in ("rotation", "translation") or "node" not in target:
+            continue
+        sampler = anim["samplers"][channel["sampler"]]
+        times = glb.accessor(sampler["input"])[:, 0]
+        tracks.setdefault(names[target["node"]], {})[path] = glb.accessor(sampler["output"])
+    rest = {
+        names[i]: (np.array(n.get("rotation", [0.0, 0.0, 0.0, 1.0])), np.array(n.get("translation", [0.0, 0.0, 0.0])))
+        for i, n in enumerate(nodes)
+        if names[i] in tracks
+    }
+    if times is None:
+        return None
+    return {"name": anim.get("name", "motion"), "times": times, "tracks": tracks, "rest": rest}

@@ -487,3 +487,34 @@ def test_gltf_export_loads_in_trimesh(scene, samples, tmp_path, validator):
     assert np.allclose(bounds, [expected.min(axis=0), expected.max(axis=0)], atol=1e-3)
     (report,) = validator(out)
     assert report["errors"] == 0, report["messages"]
+
+
+def test_import_with_a_motion_clip_carries_the_action(scene, samples, slicerig_bin, project_root, tmp_path):
+    """The import dialog's Motion option: the armature gets the clip as an action, and at a
+    frame the hand is where three.js puts it when it plays the same glb."""
+    import json
+
+    clip = project_root.parent / "shared" / "motion" / "cmu_131_01_walk.bvh"
+    if not clip.is_file():
+        pytest.skip(f"{clip} is absent")
+    mesh = samples["mesh"]
+    result = bpy.ops.import_scene.slicerig_scan(filepath=str(mesh), naming="blender", motion_path=str(clip))
+    assert result == {"FINISHED"}
+    arm = bpy.data.objects[f"{mesh.stem}_rig"]
+    assert arm.animation_data is not None and arm.animation_data.action is not None
+    fps = scene.render.fps / scene.render.fps_base
+    assert scene.frame_end == pytest.approx(1 + 994 / 120 * fps, abs=1.0)
+
+    def hand(frame: int) -> np.ndarray:
+        scene.frame_set(frame)
+        return np.array(arm.matrix_world @ arm.pose.bones["hand.L"].head)
+
+    assert np.linalg.norm(hand(30) - hand(1)) > 0.02, "the left hand does not move"
+    # The same glb played by three.js at frame 30's time, in Blender's axes.
+    glb = run_cli(slicerig_bin, mesh, tmp_path, "--naming", "blender", "--motion", str(clip))
+    t = 29 / fps
+    p = subprocess.run(["node", str(project_root / "tools" / "node" / "motion_check.mjs"), str(glb), str(t)],
+                       capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0, p.stderr
+    three = np.array(json.loads(p.stdout)["samples"][0]["bones"]["handL"])
+    assert np.allclose(hand(30), GLTF_TO_BLENDER @ three, atol=0.01), (hand(30), GLTF_TO_BLENDER @ three)
