@@ -110,3 +110,6 @@ impl Clip {
         self.frame_time * self.frames.len().saturating_sub(1) as f32
     }
 }
+
+#[cfg(test)]
+mod tests;
