@@ -54,19 +54,22 @@ enum Cmd {
         #[command(flatten)]
         common: Common,
     },
-    /// Rig the scan and write a skinned .glb (or its rest skeleton as .bvh).
+    /// Rig the scan and write a skinned .glb, a VRM 1.0 avatar (.vrm), or the rest
+    /// skeleton as .bvh.
     #[command(after_help = EXIT_CODES)]
     Rig {
         /// Scan: .ply, .obj, .glb/.gltf, .xyz/.pts/.csv/.txt
         input: PathBuf,
-        /// Output file: .glb (skinned mesh and joints) or .bvh (the rest skeleton).
+        /// Output file: .glb (skinned mesh and joints), .vrm (a VRM 1.0 avatar: the glb in
+        /// T-pose with the VRMC_vrm humanoid and a meta whose author and licence you must
+        /// set) or .bvh (the rest skeleton).
         #[arg(short, long)]
         output: PathBuf,
         /// Also write the rig's joints (parents, head, tail) as JSON.
         #[arg(long)]
         skeleton_json: Option<PathBuf>,
-        /// What to write: glb or bvh (default: from the output's extension, which must
-        /// agree with it).
+        /// What to write: glb, vrm or bvh (default: from the output's extension, which
+        /// must agree with it).
         #[arg(long, value_enum)]
         format: Option<FormatArg>,
         #[command(flatten)]
@@ -128,8 +131,8 @@ struct RigJob<'a> {
 
 impl<'a> RigJob<'a> {
     /// Everything that can be refused without reading the scan is refused here: a
-    /// folder as input, a format the output's name contradicts, a `--debug-dir` that is
-    /// a file, existing outputs, contradictory directions.
+    /// folder as input, a format the output's name contradicts, a .vrm in the input's
+    /// frame, a `--debug-dir` that is a file, existing outputs, contradictory directions.
     fn new(
         input: &'a Path,
         output: &'a Path,
@@ -142,6 +145,9 @@ impl<'a> RigJob<'a> {
         // Writing over the scan is the first thing to refuse, whatever the name says.
         batch::check_not_input(input, output)?;
         let format = args::output_format(format, output)?;
+        if format == FormatArg::Vrm && rig.input_frame() {
+            return Err(Error::bad_input(output, pipeline::VRM_FRAME_INPUT_REFUSED));
+        }
         pictures::check_debug_dir(common.debug_dir.as_deref())?;
         batch::check_output(input, output, common.force)?;
         if let Some(sj) = skeleton_json {
@@ -174,6 +180,7 @@ impl<'a> RigJob<'a> {
         match self.format {
             FormatArg::Glb => pipeline::write_rig_glb(out, self.input, self.output, opts, force)?,
             FormatArg::Bvh => pipeline::write_rig_bvh(out, self.output, opts, force)?,
+            FormatArg::Vrm => pipeline::write_rig_vrm(out, self.input, self.output, opts, force)?,
         }
         extra.push(("write output", t.elapsed().as_secs_f64()));
         if let Some(sj) = self.skeleton_json {
@@ -198,7 +205,7 @@ impl<'a> RigJob<'a> {
             format!("{} and {last}", files.join(", "))
         };
         let mut facts = vec![count(out.rig.joints.len(), "joint", "joints")];
-        if self.format == FormatArg::Glb {
+        if self.format != FormatArg::Bvh {
             let n = out.geometry.positions.len();
             facts.push(count(n, "vertex", "vertices"));
         }

@@ -13,6 +13,9 @@ use crate::skeleton::{self, SkeletonParams, SkeletonResult};
 use glam::{Mat3, Vec3};
 use std::path::Path;
 
+mod vrm;
+pub use vrm::{write_rig_vrm, VRM_FRAME_INPUT_REFUSED};
+
 /// Points a mesh is sampled with for slicing: a mesh's own vertices are dense on the
 /// face and hands, which would bias the layers.
 pub const MESH_SAMPLES: usize = 60_000;
@@ -360,15 +363,29 @@ pub fn write_rig_glb(
     opts: &RigOptions,
     force: bool,
 ) -> Result<()> {
+    with_scene(out, &out.geometry, &out.rig, source, opts, |scene| {
+        export::write_glb(dest, scene, force)
+    })
+}
+
+/// The glb's scene of `out` in the output frame, with its mesh and joints from `geometry`
+/// and `rig` (the scan's own, or reposed), handed to `write`.
+fn with_scene<T>(
+    out: &RigOutput,
+    geometry: &Geometry,
+    rig: &Rig,
+    source: &Path,
+    opts: &RigOptions,
+    write: impl FnOnce(&ExportScene) -> Result<T>,
+) -> Result<T> {
     let (r, scale, origin, offset) = output_transform(out, opts.frame);
     let map = |p: Vec3| r * (p - origin) * scale + offset;
-    let mut geometry = out.geometry.clone();
+    let mut geometry = geometry.clone();
     for p in &mut geometry.positions {
         *p = map(*p);
     }
     let front_out = (r * out.rig.front).normalize_or(Vec3::Z);
-    let joints: Vec<ExportJoint> = out
-        .rig
+    let joints: Vec<ExportJoint> = rig
         .joints
         .iter()
         .map(|j| ExportJoint {
@@ -383,8 +400,7 @@ pub fn write_rig_glb(
         OutFrame::Input => (out.skeleton.unit, out.skeleton.to_metres),
         OutFrame::Gltf => ("m", 1.0),
     };
-    let confidences: serde_json::Map<String, serde_json::Value> = out
-        .rig
+    let confidences: serde_json::Map<String, serde_json::Value> = rig
         .joints
         .iter()
         .map(|j| (opts.naming.name(j.bone), serde_json::json!(j.confidence)))
@@ -418,7 +434,7 @@ pub fn write_rig_glb(
         extras,
         appearance: (!out.appearance.is_plain()).then_some(&out.appearance),
     };
-    export::write_glb(dest, &scene, force)
+    write(&scene)
 }
 
 /// The rig's joints as JSON for other tools: name, parent, head, tail (input frame or

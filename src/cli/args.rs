@@ -77,6 +77,11 @@ impl ParamArgs {
 const MAX_UP_FRONT_COS: f32 = 0.5;
 
 impl RigArgs {
+    /// Whether `--frame input` was asked for (a .vrm refuses it).
+    pub fn input_frame(&self) -> bool {
+        matches!(self.frame, FrameArg::Input)
+    }
+
     /// The rig options; a bad direction is reported against `blame` (the input file,
     /// or the flag for a batch), a front too near the up against the `--front` flag.
     pub fn options(&self, params: SkeletonParams, blame: &Path) -> Result<RigOptions> {
@@ -138,6 +143,8 @@ enum FrameArg {
 pub enum FormatArg {
     Glb,
     Bvh,
+    /// A VRM 1.0 avatar: the glb with the VRMC_vrm extension, in T-pose.
+    Vrm,
 }
 
 impl FormatArg {
@@ -145,6 +152,7 @@ impl FormatArg {
         match self {
             FormatArg::Glb => "glb",
             FormatArg::Bvh => "bvh",
+            FormatArg::Vrm => "vrm",
         }
     }
 }
@@ -157,7 +165,7 @@ pub fn output_format(explicit: Option<FormatArg>, output: &Path) -> Result<Forma
         .extension()
         .map(|e| e.to_string_lossy().to_ascii_lowercase())
         .unwrap_or_default();
-    let by_ext = [FormatArg::Glb, FormatArg::Bvh]
+    let by_ext = [FormatArg::Glb, FormatArg::Bvh, FormatArg::Vrm]
         .into_iter()
         .find(|f| f.extension() == ext);
     match (explicit, by_ext) {
@@ -172,7 +180,7 @@ pub fn output_format(explicit: Option<FormatArg>, output: &Path) -> Result<Forma
         )),
         (None, None) => Err(Error::bad_input(
             output,
-            "-o must end in .glb (the skinned mesh) or .bvh (the rest skeleton): the format follows the extension",
+            "-o must end in .glb (the skinned mesh), .vrm (a VRM 1.0 avatar) or .bvh (the rest skeleton): the format follows the extension",
         )),
     }
 }
@@ -218,5 +226,8 @@ mod tests {
         assert!(f(Some(FormatArg::Glb), "a.txt").is_none());
         assert!(f(None, "a.txt").is_none());
         assert!(f(None, "noext").is_none());
+        assert!(f(None, "a.vrm") == Some(FormatArg::Vrm));
+        assert!(f(Some(FormatArg::Vrm), "a.VRM") == Some(FormatArg::Vrm));
+        assert!(f(Some(FormatArg::Vrm), "a.glb").is_none());
     }
 }

@@ -27,9 +27,24 @@ type Attributes = BTreeMap<Checked<json::mesh::Semantic>, json::Index<json::Acce
 
 /// Builds the binary glTF in memory. The same scene always gives the same bytes.
 pub fn to_glb(scene: &ExportScene) -> Result<Vec<u8>> {
-    check_scene(scene)?;
-    let rotations = joint_world_rotations(scene.joints);
+    let (root, bin) = document(scene, &joint_world_rotations(scene.joints))?;
+    finish(root, bin)
+}
 
+/// The glTF document and its binary chunk, each joint at rest under `rotations` (its
+/// world rotation; [`joint_world_rotations`] for the glb, the identity for a VRM).
+pub(super) fn document(
+    scene: &ExportScene,
+    rotations: &[Quat],
+) -> Result<(json::Root, BinBuilder)> {
+    check_scene(scene)?;
+    if rotations.len() != scene.joints.len() {
+        return Err(Error::Internal(format!(
+            "cannot export: {} rest rotations for {} joints",
+            rotations.len(),
+            scene.joints.len()
+        )));
+    }
     let mut root = json::Root {
         asset: json::Asset {
             generator: (!scene.generator.is_empty()).then(|| scene.generator.clone()),
@@ -44,10 +59,10 @@ pub fn to_glb(scene: &ExportScene) -> Result<Vec<u8>> {
     let layout = Layout::new(scene);
     let (mut attributes, indices) = vertex_data(&mut root, &mut bin, scene.geometry, &layout);
     skin_attributes(&mut root, &mut bin, scene, &layout, &mut attributes)?;
-    let ibm = inverse_bind_matrices(&mut root, &mut bin, scene.joints, &rotations);
+    let ibm = inverse_bind_matrices(&mut root, &mut bin, scene.joints, rotations);
     look_attributes(&mut root, &mut bin, &layout, &mut attributes);
     let mesh = mesh_primitive(&mut root, &mut bin, scene, &layout, attributes, indices);
-    joint_nodes(&mut root, scene, &rotations);
+    joint_nodes(&mut root, scene, rotations);
     let joints = scene.joints;
     let skin = root.push(json::Skin {
         extensions: None,
@@ -70,7 +85,7 @@ pub fn to_glb(scene: &ExportScene) -> Result<Vec<u8>> {
         nodes: vec![json::Index::new(0), mesh_node],
     });
     root.scene = Some(gltf_scene);
-    finish(root, bin)
+    Ok((root, bin))
 }
 
 /// Positions (with their bounds) and, for a mesh, normals and triangle indices (16-bit
@@ -312,7 +327,7 @@ fn skin_material(root: &mut json::Root, vertex_colours: bool) -> json::Index<jso
 }
 
 /// Node 0 is the rig root, 1..=n the joints in input order.
-fn node_of_joint(i: usize) -> json::Index<json::Node> {
+pub(super) fn node_of_joint(i: usize) -> json::Index<json::Node> {
     json::Index::new(i as u32 + 1)
 }
 
@@ -381,7 +396,16 @@ fn scene_extras(scene: &ExportScene) -> Result<json::extras::Extras> {
 
 /// The buffer and its views into the document, then the glb container around the JSON and
 /// the binary chunk.
-fn finish(mut root: json::Root, bin: BinBuilder) -> Result<Vec<u8>> {
+fn finish(root: json::Root, bin: BinBuilder) -> Result<Vec<u8>> {
+    finish_as(root, bin, serde_json::to_vec)
+}
+
+/// [`finish`] with the JSON chunk written by `encode` (a VRM adds its root extension).
+pub(super) fn finish_as(
+    mut root: json::Root,
+    bin: BinBuilder,
+    encode: impl FnOnce(&json::Root) -> serde_json::Result<Vec<u8>>,
+) -> Result<Vec<u8>> {
     let (data, views) = bin.finish();
     root.buffer_views = views;
     root.push(json::Buffer {
@@ -392,8 +416,8 @@ fn finish(mut root: json::Root, bin: BinBuilder) -> Result<Vec<u8>> {
         extras: None,
     });
 
-    let mut text = serde_json::to_vec(&root)
-        .map_err(|e| Error::Internal(format!("cannot encode the glTF JSON: {e}")))?;
+    let mut text =
+        encode(&root).map_err(|e| Error::Internal(format!("cannot encode the glTF JSON: {e}")))?;
     pad_to_4(&mut text, b' ');
     glb_container(&text, &data)
 }

@@ -1,7 +1,8 @@
 //! Output of the rig. In: an [`ExportScene`] (the scan's geometry, the rig's joints in the
 //! output frame, the skin weights, names and extras); out: a binary glTF (`gltf`: the node
 //! hierarchy, the skin and its inverse bind matrices, the mesh primitive and its buffers, the
-//! scene's extras) or a BVH rest skeleton ([`bvh`]), written atomically ([`write_atomic`]).
+//! scene's extras) or a BVH rest skeleton ([`bvh`]), written atomically ([`write_atomic`]);
+//! or that glb as a VRM 1.0 avatar ([`vrm`]: unrotated joints, the `VRMC_vrm` extension).
 //!
 //! Binary glTF output: the rig as a node hierarchy, a skin over it, and the scan as one skinned
 //! mesh (triangles) or point cloud (points).
@@ -19,8 +20,10 @@ mod gltf;
 mod look;
 #[cfg(test)]
 mod verify;
+pub mod vrm;
 
 pub use gltf::to_glb;
+pub use vrm::to_vrm;
 
 use std::fs;
 use std::io::Write;
@@ -113,6 +116,11 @@ fn rest_rotation(joint: &ExportJoint, inherited: Quat) -> Quat {
 /// partial output file is left behind.
 pub fn write_glb(path: &Path, scene: &ExportScene, force: bool) -> Result<()> {
     write_atomic(path, &to_glb(scene)?, force)
+}
+
+/// Writes the `.vrm` atomically, as [`write_glb`]; `humanoid[i]` is joint `i`'s VRM bone.
+pub fn write_vrm(path: &Path, scene: &ExportScene, humanoid: &[&str], force: bool) -> Result<()> {
+    write_atomic(path, &to_vrm(scene, humanoid)?, force)
 }
 
 /// Writes `bytes` to `path` through a temporary file in the same folder, so the file

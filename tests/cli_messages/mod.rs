@@ -94,7 +94,8 @@ fn the_readme_says_how_to_run_the_binary_and_the_tests() {
 }
 
 /// #13, 3: the output's extension and `--format` must agree; without `--format` the
-/// extension decides (.glb or .bvh, anything else refused). Exit 2, nothing written.
+/// extension decides (.glb, .vrm or .bvh, anything else refused); a .vrm is only in VRM's
+/// frame. Exit 2, nothing written.
 #[test]
 fn an_output_name_that_contradicts_the_format_is_refused() {
     let d = tmpdir("format");
@@ -105,6 +106,9 @@ fn an_output_name_that_contradicts_the_format_is_refused() {
         ("out.txt", &["--format", "glb"][..], "--format glb"),
         ("out.txt", &[][..], "-o"),
         ("noext", &[][..], "-o"),
+        ("x.vrm", &["--format", "glb"][..], "--format glb"),
+        ("x.glb", &["--format", "vrm"][..], "--format vrm"),
+        ("x.vrm", &["--frame", "input"][..], "--frame input"),
     ] {
         let out = d.join(file);
         let (code, err) = rig(&scan, &out, extra);
