@@ -14,6 +14,9 @@ use crate::skeleton::{self, SkeletonParams, SkeletonResult};
 use glam::{Mat3, Mat4, Vec3};
 use std::path::Path;
 
+mod vrm;
+pub use vrm::{write_rig_vrm, VRM_FRAME_INPUT_REFUSED};
+
 /// Points a mesh is sampled with for slicing: a mesh's own vertices are dense on the
 /// face and hands, which would bias the layers.
 pub const MESH_SAMPLES: usize = 60_000;
@@ -393,15 +396,45 @@ pub fn write_animated_glb(
     force: bool,
     motion: Option<&Motion>,
 ) -> Result<()> {
+    let posed = Posed {
+        geometry: &out.geometry,
+        rig: &out.rig,
+        motion,
+    };
+    with_scene(out, posed, source, opts, |scene| {
+        export::write_glb(dest, scene, force)
+    })
+}
+
+/// What a scene shows: the mesh and joints (the scan's own, or reposed) and a clip.
+pub struct Posed<'a> {
+    pub geometry: &'a Geometry,
+    pub rig: &'a Rig,
+    pub motion: Option<&'a Motion>,
+}
+
+/// The glb's scene of `out` in the output frame, with its mesh, joints and clip from
+/// `posed`, handed to `write`.
+fn with_scene<T>(
+    out: &RigOutput,
+    posed: Posed,
+    source: &Path,
+    opts: &RigOptions,
+    write: impl FnOnce(&ExportScene) -> Result<T>,
+) -> Result<T> {
+    let Posed {
+        geometry,
+        rig,
+        motion,
+    } = posed;
     let (r, scale, origin, offset) = output_transform(out, opts.frame);
     let map = |p: Vec3| r * (p - origin) * scale + offset;
-    let mut geometry = out.geometry.clone();
+    let mut geometry = geometry.clone();
     for p in &mut geometry.positions {
         *p = map(*p);
     }
     let front_out = (r * out.rig.front).normalize_or(Vec3::Z);
-    let joints: Vec<ExportJoint> = out
-        .rig
+    let joints: Vec<ExportJoint> = rig
         .joints
         .iter()
         .map(|j| ExportJoint {
@@ -418,7 +451,7 @@ pub fn write_animated_glb(
     };
     let animation = match motion {
         Some(m) => {
-            let bones: Vec<Bone> = out.rig.joints.iter().map(|j| j.bone).collect();
+            let bones: Vec<Bone> = rig.joints.iter().map(|j| j.bone).collect();
             let target = motion_target(&joints, &bones);
             Some(retarget(&m.clip, &m.map, &target).map_err(|why| {
                 Error::Internal(format!(
@@ -429,8 +462,7 @@ pub fn write_animated_glb(
         }
         None => None,
     };
-    let confidences: serde_json::Map<String, serde_json::Value> = out
-        .rig
+    let confidences: serde_json::Map<String, serde_json::Value> = rig
         .joints
         .iter()
         .map(|j| (opts.naming.name(j.bone), serde_json::json!(j.confidence)))
@@ -465,7 +497,7 @@ pub fn write_animated_glb(
         appearance: (!out.appearance.is_plain()).then_some(&out.appearance),
         animation: animation.as_ref(),
     };
-    export::write_glb(dest, &scene, force)
+    write(&scene)
 }
 
 /// The rig's joints as JSON for other tools: name, parent, head, tail (input frame or

@@ -129,10 +129,9 @@ except OSError:
 for t, (blo, bhi) in zip(TIMES, boxes):
     x, _ = to_px((-bhi[1] - blo[1]) / 2, floor)  # centred under the pose
     draw.text((x, floor_y + LABEL_H / 2), f"t = {t:.2f} s", fill=(60, 60, 60, 255), font=font, anchor="mm")
-draw.text((W - 20, floor_y + LABEL_H / 2), "walking direction (glTF +Z) →", fill=(140, 140, 140, 255),
-          font=font, anchor="rm")
+draw.text((20, floor_y + LABEL_H / 2), "walking (glTF +Z) →", fill=(140, 140, 140, 255), font=font, anchor="lm")
 
 os.makedirs(os.path.dirname(os.path.abspath(OUT)), exist_ok=True)
 canvas.convert("RGB").quantize(colors=128, method=Image.Quantize.MEDIANCUT).save(OUT, optimize=True)
-print("wrote", OUT, "times", TIMES, "floor-to-floor travel",
-      f"{(-boxes[-1][0][1] - -boxes[0][0][1]):.2f} m")
+print("wrote", OUT, "| lowest point per frame (m):", [round(float(b[0][2]), 3) for b in boxes],
+      f"| the front-most point moves {boxes[0][0][1] - boxes[-1][0][1]:.2f} m")
