@@ -110,7 +110,7 @@ fn every_vertex_and_point_is_weighted_with_at_most_four_bones_summing_to_one() {
 fn segment(b: Bone) -> &'static str {
     use Bone::*;
     match b {
-        Hips | Spine | Chest | LeftShoulder | RightShoulder => "spine",
+        Hips | Spine | Chest | UpperChest | LeftShoulder | RightShoulder => "spine",
         Neck => "neck",
         Head => "head",
         LeftUpperArm => "leftUpperArm",

@@ -89,7 +89,7 @@ pub fn part_colour(p: Part, side: Side) -> Rgb {
 pub fn bone_side(b: Bone) -> Side {
     use Bone::*;
     match b {
-        Hips | Spine | Chest | Neck | Head => Side::Middle,
+        Hips | Spine | Chest | UpperChest | Neck | Head => Side::Middle,
         LeftShoulder | LeftUpperArm | LeftLowerArm | LeftHand | LeftUpperLeg | LeftLowerLeg
         | LeftFoot | LeftToes => Side::Left,
         RightShoulder | RightUpperArm | RightLowerArm | RightHand | RightUpperLeg

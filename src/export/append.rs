@@ -169,7 +169,8 @@ fn target_of(root: &json::Root) -> Result<(Target, Vec<json::Index<json::Node>>)
 fn is_main_child(bone: Bone, child: Bone) -> bool {
     match bone {
         Bone::Hips => child == Bone::Spine,
-        Bone::Chest => child == Bone::Neck,
+        Bone::Chest => child == Bone::UpperChest || child == Bone::Neck,
+        Bone::UpperChest => child == Bone::Neck,
         _ => child.parent() == Some(bone),
     }
 }

@@ -254,7 +254,7 @@ mod tests {
         assert!(matches!(to_vrm(&s, &names[1..]), Err(Error::Internal(_))));
         names[1] = "hips";
         assert!(matches!(to_vrm(&s, &names), Err(Error::Internal(_))));
-        names[1] = "upperChest";
+        names[1] = "leftEye";
         let err = to_vrm(&s, &names).expect_err("no spine");
         assert!(err.to_string().contains("spine"), "{err}");
     }

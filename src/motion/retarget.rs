@@ -127,7 +127,9 @@ fn follow_of(
         });
     }
     let seg = match tb.bone {
-        Bone::Spine | Bone::Chest => map.torso_at(torso_fraction(tb, target)?)?,
+        Bone::Spine | Bone::Chest | Bone::UpperChest => {
+            map.torso_at(torso_fraction(tb, target)?)?
+        }
         b => map.get(b)?,
     };
     let source = (*c * (rest_pos[seg.end] - rest_pos[seg.joint])).try_normalize()?;
@@ -163,7 +165,7 @@ fn torso_fraction(tb: &TargetBone, target: &Target) -> Option<f32> {
     let get = |b: Bone| target.bones.iter().find(|t| t.bone == b);
     let hips = get(Bone::Hips)?;
     let neck = get(Bone::Neck).or_else(|| get(Bone::Head))?;
-    let chain = [Bone::Hips, Bone::Spine, Bone::Chest];
+    let chain = [Bone::Hips, Bone::Spine, Bone::Chest, Bone::UpperChest];
     let mut total = 0.0;
     let mut mid = None;
     let mut last = hips.head;

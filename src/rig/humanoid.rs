@@ -302,8 +302,9 @@ fn place_hips(l: &mut Limb, r: &mut Limb, torso: &Polyline, f: Frame, back: Vec3
     symmetric_hips(&mut l.root, &mut r.root, f.left, neck, f.h);
 }
 
-/// Hips, spine and chest on the torso line between the hips and the neck, at the
-/// spine's depth; returns the chest joint.
+/// Hips, spine, chest and upper chest on the torso line between the hips and the neck, at
+/// the spine's depth (three torso bones, as Mixamo's Spine, Spine1 and Spine2 and VRM's
+/// spine, chest and upperChest); returns the chest joint.
 fn put_spine(
     joints: &mut Vec<Joint>,
     torso: &Polyline,
@@ -313,11 +314,14 @@ fn put_spine(
 ) -> Vec3 {
     let spine = hips.lerp(neck, 0.3);
     let chest = hips.lerp(neck, 0.62);
-    let spine = closest_on(torso, spine).map(|c| c + back).unwrap_or(spine);
-    let chest = closest_on(torso, chest).map(|c| c + back).unwrap_or(chest);
+    // Below the collarbones' inner ends (at 0.9 of the way), which hang from it.
+    let upper = hips.lerp(neck, 0.81);
+    let on_line = |p: Vec3| closest_on(torso, p).map(|c| c + back).unwrap_or(p);
+    let (spine, chest, upper) = (on_line(spine), on_line(chest), on_line(upper));
     joints.push(joint(Bone::Hips, hips, spine, 0.7));
     joints.push(joint(Bone::Spine, spine, chest, 0.6));
-    joints.push(joint(Bone::Chest, chest, neck, 0.6));
+    joints.push(joint(Bone::Chest, chest, upper, 0.6));
+    joints.push(joint(Bone::UpperChest, upper, neck, 0.6));
     chest
 }
 

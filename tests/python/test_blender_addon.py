@@ -36,9 +36,9 @@ MODULES = {"extension": "bl_ext.user_default.slicerig", "legacy": "slicerig"}
 GLTF_TO_BLENDER = np.array([[1.0, 0, 0], [0, 0, -1.0], [0, 1.0, 0]])
 
 BLENDER_CHAINS = [
-    ["hips", "spine", "chest", "neck", "head"],
-    ["chest", "shoulder.L", "upper_arm.L", "forearm.L", "hand.L"],
-    ["chest", "shoulder.R", "upper_arm.R", "forearm.R", "hand.R"],
+    ["hips", "spine", "chest", "upper_chest", "neck", "head"],
+    ["upper_chest", "shoulder.L", "upper_arm.L", "forearm.L", "hand.L"],
+    ["upper_chest", "shoulder.R", "upper_arm.R", "forearm.R", "hand.R"],
     ["hips", "thigh.L", "shin.L", "foot.L", "toe.L"],
     ["hips", "thigh.R", "shin.R", "foot.R", "toe.R"],
 ]

@@ -19,7 +19,7 @@ def test_blender_imports_the_bvh_rest_skeleton(slicerig_bin, project_root, tmp_o
     bpy.ops.import_anim.bvh(filepath=str(out))
     arm = next(o for o in bpy.context.scene.objects if o.type == "ARMATURE")
     bones = arm.data.bones
-    assert len(bones) == 21
+    assert len(bones) == 22
     assert bones["forearm.L"].parent.name == "upper_arm.L"
     assert bones["hand.L"].parent.name == "forearm.L"
     assert bones["hips"].parent is None

@@ -125,7 +125,7 @@ def test_names_and_hierarchy_per_preset(sample_rigs, preset):
         while k != idx["hips"]:
             assert k in parent, names[j]
             k = parent[k]
-    assert len(skin["joints"]) == 21
+    assert len(skin["joints"]) == 22
 
 
 def test_each_joint_points_its_local_y_at_its_child(sample_rigs):

@@ -294,10 +294,16 @@ fn side_checks(rig: &Rig, sk: &CurveSkeleton) -> Vec<Check> {
 fn spine_checks(rig: &Rig) -> Vec<Check> {
     let (h, pos) = height_and_pos(rig);
     let hp = pos(Bone::Hips);
-    let order = [Bone::Spine, Bone::Chest, Bone::Neck, Bone::Head]
-        .windows(2)
-        .map(|w| ((pos(w[1]) - hp).length() - (pos(w[0]) - hp).length()) / h)
-        .fold(f32::INFINITY, f32::min);
+    let order = [
+        Bone::Spine,
+        Bone::Chest,
+        Bone::UpperChest,
+        Bone::Neck,
+        Bone::Head,
+    ]
+    .windows(2)
+    .map(|w| ((pos(w[1]) - hp).length() - (pos(w[0]) - hp).length()) / h)
+    .fold(f32::INFINITY, f32::min);
     let drop = [Bone::LeftFoot, Bone::RightFoot]
         .map(|b| (hp - pos(b)).dot(rig.up) / h)
         .into_iter()

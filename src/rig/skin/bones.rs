@@ -6,7 +6,7 @@ use super::closest_on_segment;
 use crate::rig::{Bone, Joint, Rig};
 use glam::Vec3;
 
-/// Joints beyond this many are ignored (a humanoid rig has 21).
+/// Joints beyond this many are ignored (a humanoid rig has 22).
 pub(super) const MAX_JOINTS: usize = 64;
 
 /// The chain a bone belongs to.
@@ -22,7 +22,7 @@ pub(super) enum Part {
 fn part(b: Bone) -> Part {
     use Bone::*;
     match b {
-        Hips | Spine | Chest | Neck | Head => Part::Torso,
+        Hips | Spine | Chest | UpperChest | Neck | Head => Part::Torso,
         LeftShoulder | LeftUpperArm | LeftLowerArm | LeftHand => Part::LeftArm,
         RightShoulder | RightUpperArm | RightLowerArm | RightHand => Part::RightArm,
         LeftUpperLeg | LeftLowerLeg | LeftFoot | LeftToes => Part::LeftLeg,
@@ -47,7 +47,7 @@ fn may_take(near: Bone, other: Bone) -> bool {
                 | LeftUpperLeg
                 | RightUpperLeg
         ),
-        Part::LeftArm | Part::RightArm => matches!(other, Chest | Spine),
+        Part::LeftArm | Part::RightArm => matches!(other, UpperChest | Chest | Spine),
         Part::LeftLeg | Part::RightLeg => matches!(other, Hips | Spine),
     }
 }
@@ -326,7 +326,7 @@ mod tests {
         assert!(!linked(LeftUpperLeg, RightUpperLeg));
         assert!(!linked(LeftHand, LeftUpperLeg));
         assert!(!linked(LeftLowerArm, Spine));
-        assert!(linked(LeftUpperArm, Chest));
+        assert!(linked(LeftUpperArm, UpperChest));
         assert!(linked(LeftLowerArm, LeftUpperArm));
         assert_eq!(hierarchy_distance(LeftHand, RightHand), 8);
         assert_eq!(hierarchy_distance(Head, Head), 0);
