@@ -60,9 +60,10 @@ enum Cmd {
     Rig {
         /// Scan: .ply, .obj, .glb/.gltf, .xyz/.pts/.csv/.txt
         input: PathBuf,
-        /// Output file: .glb (skinned mesh and joints), .vrm (a VRM 1.0 avatar: the glb in
-        /// T-pose with the VRMC_vrm humanoid and a meta whose author and licence you must
-        /// set) or .bvh (the rest skeleton).
+        /// Output file: .glb (skinned mesh and joints), .vrm (a VRM 1.0 avatar: the glb
+        /// turned into VRM's T-pose unless that would tear the surface, with the VRMC_vrm
+        /// humanoid and a meta whose author and licence you must set) or .bvh (the rest
+        /// skeleton).
         #[arg(short, long)]
         output: PathBuf,
         /// Also write the rig's joints (parents, head, tail) as JSON.
@@ -119,6 +120,9 @@ fn write_json_atomic(path: &Path, v: &serde_json::Value, force: bool) -> Result<
     batch::write_atomic(path, text.as_bytes(), force)
 }
 
+/// Wall times of named steps.
+type Timings = Vec<(&'static str, f64)>;
+
 /// What `rig` was asked to write.
 struct RigJob<'a> {
     input: &'a Path,
@@ -165,8 +169,8 @@ impl<'a> RigJob<'a> {
     }
 
     /// Writes the debug pictures, the output and the skeleton JSON; returns their wall
-    /// times.
-    fn write(&self, pb: &ProgressBar, out: &RigOutput) -> Result<Vec<(&'static str, f64)>> {
+    /// times, and a warning about the output when there is one.
+    fn write(&self, pb: &ProgressBar, out: &RigOutput) -> Result<(Timings, Option<String>)> {
         let (opts, force) = (&self.opts, self.common.force);
         let mut extra = Vec::new();
         if let Some(dir) = &self.common.debug_dir {
@@ -177,10 +181,14 @@ impl<'a> RigJob<'a> {
         }
         pb.set_message(format!("writing {}", self.output.display()));
         let t = Instant::now();
+        let mut warning = None;
         match self.format {
             FormatArg::Glb => pipeline::write_rig_glb(out, self.input, self.output, opts, force)?,
             FormatArg::Bvh => pipeline::write_rig_bvh(out, self.output, opts, force)?,
-            FormatArg::Vrm => pipeline::write_rig_vrm(out, self.input, self.output, opts, force)?,
+            FormatArg::Vrm => {
+                let rest = pipeline::write_rig_vrm(out, self.input, self.output, opts, force)?;
+                warning = rest.warning();
+            }
         }
         extra.push(("write output", t.elapsed().as_secs_f64()));
         if let Some(sj) = self.skeleton_json {
@@ -188,7 +196,7 @@ impl<'a> RigJob<'a> {
             write_json_atomic(sj, &pipeline::rig_json(out, opts), force)?;
             extra.push(("write skeleton json", t.elapsed().as_secs_f64()));
         }
-        Ok(extra)
+        Ok((extra, warning))
     }
 
     /// The summary line: what was written, joints, vertices, warnings, seconds.
@@ -245,8 +253,15 @@ fn rig_cmd(
         .flatten();
     let extra = job.write(&pb, &out);
     pb.finish_and_clear();
-    let extra = extra?;
-    for w in out.appearance.warnings.iter().chain(&front).chain(&unit) {
+    let (extra, rest) = extra?;
+    for w in out
+        .appearance
+        .warnings
+        .iter()
+        .chain(&front)
+        .chain(&unit)
+        .chain(&rest)
+    {
         ui.warn(input, w);
     }
     if !out.check.passed() {

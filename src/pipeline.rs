@@ -14,7 +14,7 @@ use glam::{Mat3, Vec3};
 use std::path::Path;
 
 mod vrm;
-pub use vrm::{write_rig_vrm, VRM_FRAME_INPUT_REFUSED};
+pub use vrm::{write_rig_vrm, VrmRest, VRM_FRAME_INPUT_REFUSED};
 
 /// Points a mesh is sampled with for slicing: a mesh's own vertices are dense on the
 /// face and hands, which would bias the layers.

@@ -15,7 +15,8 @@ pub struct RigArgs {
     /// Joint names: vrm (VRM 1.0 humanoid), mixamo, mixamo-prefix (mixamorig:Hips), blender (upper_arm.L).
     #[arg(long, value_enum, default_value_t = NamingArg::Vrm)]
     naming: NamingArg,
-    /// Output frame: gltf (+Y up, +Z front, metres, feet on y = 0) or input (the scan's own coordinates).
+    /// Output frame: gltf (+Y up, +Z front, metres, feet on y = 0) or input (the scan's own
+    /// coordinates; not for a .vrm, which is always in VRM's frame, gltf).
     #[arg(long, value_enum, default_value_t = FrameArg::Gltf)]
     frame: FrameArg,
     /// The body's up direction in the input, overriding the guess: x, -y, +z or "0,1,0".
@@ -141,9 +142,11 @@ enum FrameArg {
 /// The output format of `rig`.
 #[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum FormatArg {
+    /// The skinned mesh and its joints (binary glTF).
     Glb,
+    /// The rest skeleton.
     Bvh,
-    /// A VRM 1.0 avatar: the glb with the VRMC_vrm extension, in T-pose.
+    /// A VRM 1.0 avatar: the glb with the VRMC_vrm extension, in VRM's T-pose.
     Vrm,
 }
 

@@ -7,6 +7,7 @@
 //! - [`check`]: the self-check every rig passes before anything is written, or the
 //!   reason it is refused.
 //! - [`skin`]: weights by bone heat over the surface, for the skinned mesh.
+//! - [`tpose`]: the rig and its surface reposed into VRM's T-pose by those weights.
 //! - [`joints`] and [`polyline`]: the bones and their names per preset; chains as
 //!   arc-length polylines.
 
@@ -18,6 +19,7 @@ pub(crate) mod polyline;
 pub mod skin;
 #[cfg(test)]
 pub(crate) mod stick;
+pub mod tpose;
 
 pub use body_fit::{ankles_above_the_heels, knees_mid_depth, settle_middle_joints};
 pub use humanoid::{build_rig, rig_up, stature};
