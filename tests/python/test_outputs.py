@@ -144,7 +144,7 @@ def test_each_joint_points_its_local_y_at_its_child(sample_rigs):
         y = world[j][:3, 1] / np.linalg.norm(world[j][:3, 1])
         assert np.dot(bone / np.linalg.norm(bone), y) > 0.9999, nodes[j]["name"]
         checked += 1
-    assert checked == 21
+    assert checked == 22
 
 
 def test_input_frame_rig_lands_on_the_scan(sample_rigs, project_root):
