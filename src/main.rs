@@ -74,10 +74,13 @@ enum Cmd {
         /// must agree with it).
         #[arg(long, value_enum)]
         format: Option<FormatArg>,
-        /// A motion capture clip (.bvh) to retarget onto the rig: the glb carries it as
-        /// an animation.
-        #[arg(long, value_name = "CLIP.bvh")]
+        /// A motion capture clip to retarget onto the rig: a .bvh, or a skinned .glb/.gltf
+        /// rig's animation (see --clip); the glb carries it as an animation.
+        #[arg(long, value_name = "CLIP")]
         motion: Option<PathBuf>,
+        /// Which animation of a .glb/.gltf --motion source (by name; default the first).
+        #[arg(long, value_name = "NAME", requires = "motion")]
+        clip: Option<String>,
         #[command(flatten)]
         rig: RigArgs,
         #[command(flatten)]
@@ -89,9 +92,12 @@ enum Cmd {
     Animate {
         /// A rigged .glb written by `slicerig rig` (any naming preset).
         rig: PathBuf,
-        /// The clip: .bvh (CMU, Mixamo, MakeHuman, Unreal-style skeletons; mapped by
-        /// their shape, not their names).
+        /// The clip: a .bvh, or a skinned .glb/.gltf rig's animation (CMU, Mixamo,
+        /// MakeHuman, Unreal-style skeletons; mapped by their shape, not their names).
         clip: PathBuf,
+        /// Which animation of a .glb/.gltf source (by name; default the first).
+        #[arg(long = "clip", value_name = "NAME")]
+        clip_name: Option<String>,
         /// Output .glb.
         #[arg(short, long)]
         output: PathBuf,
@@ -148,6 +154,7 @@ struct RigFiles<'a> {
     skeleton_json: Option<&'a Path>,
     format: Option<FormatArg>,
     motion: Option<&'a Path>,
+    clip: Option<&'a str>,
 }
 
 /// Wall times of named steps.
@@ -176,6 +183,7 @@ impl<'a> RigJob<'a> {
             skeleton_json,
             format,
             motion,
+            clip,
         } = files;
         checks::not_a_directory(input)?;
         // Writing over the scan is the first thing to refuse, whatever the name says.
@@ -191,13 +199,13 @@ impl<'a> RigJob<'a> {
         }
         let opts = rig.options(common.params.params(), input)?;
         let motion = match motion {
-            Some(clip) if format != FormatArg::Glb => {
+            Some(path) if format != FormatArg::Glb => {
                 return Err(Error::bad_input(
-                    clip,
+                    path,
                     "--motion needs a .glb output (a BVH rest skeleton or a VRM avatar carries no clip)",
                 ))
             }
-            Some(clip) => Some(Motion::read(clip)?),
+            Some(path) => Some(Motion::read(path, clip)?),
             None => None,
         };
         Ok(RigJob {
@@ -469,6 +477,7 @@ fn run(cli: Cli) -> Result<i32> {
             skeleton_json,
             format,
             motion,
+            clip,
             rig,
             common,
         } => {
@@ -478,15 +487,17 @@ fn run(cli: Cli) -> Result<i32> {
                 skeleton_json: skeleton_json.as_deref(),
                 format: *format,
                 motion: motion.as_deref(),
+                clip: clip.as_deref(),
             };
             rig_cmd(&ui, files, rig, common).map(|_| 0)
         }
         Cmd::Animate {
             rig,
             clip,
+            clip_name,
             output,
             force,
-        } => animate_cmd(&ui, rig, clip, output, *force).map(|_| 0),
+        } => animate_cmd(&ui, [rig, clip, output], clip_name.as_deref(), *force).map(|_| 0),
         Cmd::Batch {
             inputs,
             output,
@@ -515,7 +526,12 @@ fn main() -> ExitCode {
 }
 
 /// `animate`: a rig already written, a clip retargeted onto it, a new glb.
-fn animate_cmd(ui: &Ui, rig: &Path, clip: &Path, output: &Path, force: bool) -> Result<()> {
+fn animate_cmd(
+    ui: &Ui,
+    [rig, clip, output]: [&PathBuf; 3],
+    name: Option<&str>,
+    force: bool,
+) -> Result<()> {
     let start = Instant::now();
     checks::not_a_directory(rig)?;
     batch::check_not_input(rig, output)?;
@@ -527,7 +543,7 @@ fn animate_cmd(ui: &Ui, rig: &Path, clip: &Path, output: &Path, force: bool) -> 
         return Err(Error::bad_input(output, "-o must end in .glb"));
     }
     batch::check_output(rig, output, force)?;
-    let motion = Motion::read(clip)?;
+    let motion = Motion::read(clip, name)?;
     if ui.verbose {
         for line in motion.map.describe(&motion.clip) {
             eprintln!("{}: {line}", file_name(clip));

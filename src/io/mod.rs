@@ -25,6 +25,17 @@ mod tests;
 mod xyz;
 
 pub use bvh::read_bvh;
+
+/// Reads animation `clip` (the first when `None`) of a skinned glTF rig as a motion clip.
+pub fn read_gltf_clip(path: &Path, clip: Option<&str>) -> Result<crate::motion::Clip> {
+    let bytes = read_file(path)?;
+    let name = clip
+        .map(str::to_string)
+        .or_else(|| path.file_stem().map(|s| s.to_string_lossy().to_string()))
+        .unwrap_or_else(|| "clip".into());
+    gltf::parse_clip(&bytes, path.parent(), clip, name)
+        .map_err(|msg| Error::bad_input(path, format!("cannot read a clip from it: {msg}")))
+}
 pub use sample::sample_surface;
 
 use std::path::Path;

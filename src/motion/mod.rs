@@ -31,9 +31,23 @@ pub struct Motion {
 }
 
 impl Motion {
-    /// Reads a BVH clip and maps its skeleton; both errors name the file.
-    pub fn read(path: &Path) -> Result<Motion> {
-        let clip = crate::io::read_bvh(path)?;
+    /// Reads a clip — a BVH file, or animation `name` (the first when `None`) of a skinned
+    /// glTF rig — and maps its skeleton; every error names the file.
+    pub fn read(path: &Path, name: Option<&str>) -> Result<Motion> {
+        let ext = path
+            .extension()
+            .map(|e| e.to_string_lossy().to_ascii_lowercase())
+            .unwrap_or_default();
+        let clip = match ext.as_str() {
+            "glb" | "gltf" => crate::io::read_gltf_clip(path, name)?,
+            _ if name.is_some() => {
+                return Err(Error::bad_input(
+                    path,
+                    "--clip names an animation of a .glb or .gltf source; a BVH holds one clip",
+                ))
+            }
+            _ => crate::io::read_bvh(path)?,
+        };
         let map = map_skeleton(&clip).map_err(|why| {
             Error::bad_input(
                 path,

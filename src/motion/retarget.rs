@@ -1,5 +1,9 @@
 //! A clip's motion re-expressed for the rig's own rest pose.
 //!
+//! The two bodies' frames are matched first: up from the pelvis to the neck, taken as the
+//! world axis it is near (clips and rigs are authored Y-up or Z-up: a spine that leans in
+//! the rest pose does not tilt the whole motion), left from the right hip to the left.
+//!
 //! Each rig bone takes the motion of the source bone that plays it (see [`super::map`]): the
 //! source bone's change of orientation from its rest (its world "delta"), brought into the
 //! rig's frame, applied after the rotation that turns the rig bone's rest direction onto the
@@ -225,7 +229,7 @@ impl Frames {
         let neck = head_of(Bone::Neck)
             .or_else(|| head_of(Bone::Head))
             .ok_or("the rig has no neck or head")?;
-        let t_axes = body_axes(neck - bones[hips].head, lh - rh)
+        let t_axes = body_axes(snap_to_axis(neck - bones[hips].head), lh - rh)
             .ok_or("the rig's hips, neck and legs are in a line")?;
         let seg = |b: Bone| map.get(b).ok_or(format!("the clip has no {}", b.vrm()));
         let (sl, sr) = (seg(Bone::LeftUpperLeg)?, seg(Bone::RightUpperLeg)?);
@@ -234,7 +238,7 @@ impl Frames {
             .or(map.get(Bone::Head))
             .ok_or("the clip has no neck or head")?;
         let s_axes = body_axes(
-            rest[s_neck.joint] - rest[map.pelvis],
+            snap_to_axis(rest[s_neck.joint] - rest[map.pelvis]),
             rest[sl.joint] - rest[sr.joint],
         )
         .ok_or("the clip's pelvis, neck and legs are in a line")?;
@@ -371,6 +375,26 @@ fn foot_points(
     }
     let floor = feet.iter().map(|f| f.rest_height).fold(f32::MAX, f32::min);
     (feet, floor)
+}
+
+/// Within this angle of a world axis, a body's up is taken as that axis.
+const SNAP_DEG: f32 = 35.0;
+
+/// `v`'s nearest world axis when it is within [`SNAP_DEG`] of it, else `v`.
+fn snap_to_axis(v: Vec3) -> Vec3 {
+    let Some(u) = v.try_normalize() else {
+        return v;
+    };
+    let axes = [Vec3::X, Vec3::Y, Vec3::Z, -Vec3::X, -Vec3::Y, -Vec3::Z];
+    let best = axes
+        .into_iter()
+        .max_by(|a, b| a.dot(u).total_cmp(&b.dot(u)))
+        .unwrap_or(u);
+    if best.dot(u) >= SNAP_DEG.to_radians().cos() {
+        best
+    } else {
+        u
+    }
 }
 
 /// Columns (left, up, front) of a body's frame from its up and left directions.

@@ -221,3 +221,36 @@ def test_blender_imports_the_action_and_the_left_hand_moves(walking):
     start, at_30 = left_hand(1), left_hand(30)
     # 30 frames at Blender's 24 fps is 1.2 s into the clip: the hand has moved.
     assert np.linalg.norm(at_30 - start) > 0.02, (start, at_30)
+
+
+def test_a_rigs_own_animation_is_a_source_too(slicerig_bin, shared_dir, project_root, walking, tmp_out,
+                                             validator):
+    """`animate RIG.glb SOURCE.glb`: the clip is read from a skinned glb's animation (its bind
+    pose as the rest) — here the walk on the sample mesh, played again on another body."""
+    body = shared_dir / "data" / "humans" / "female_apose.obj"
+    if not body.is_file():
+        pytest.skip(f"{body} is absent")
+    scan_rig = tmp_out / "female.glb"
+    p = subprocess.run([str(slicerig_bin), "rig", str(body), "-o", str(scan_rig)], capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+    out = tmp_out / "again.glb"
+    p = subprocess.run([str(slicerig_bin), "animate", str(scan_rig), str(walking), "-o", str(out)],
+                       capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+    report = validator(out)[0]
+    assert report["errors"] == 0 and report["warnings"] == 0, report["messages"]
+    times = [1.0, 4.0, 6.0]
+    source = play(walking, times, project_root)["samples"]
+    again = play(out, times, project_root)["samples"]
+    errors = []
+    for s, a in zip(source, again):
+        for (bone, child) in CMU_BONES:
+            mine = np.array(a["bones"][child]) - np.array(a["bones"][bone])
+            theirs = np.array(s["bones"][child]) - np.array(s["bones"][bone])
+            cos = mine @ theirs / np.linalg.norm(mine) / np.linalg.norm(theirs)
+            errors.append(np.degrees(np.arccos(np.clip(cos, -1, 1))))
+    assert np.median(errors) <= 2.0 and max(errors) <= 10.0, np.round(errors, 1)
+    # An animation that is not there: the error lists the ones that are.
+    p = subprocess.run([str(slicerig_bin), "animate", str(scan_rig), str(walking), "-o", str(tmp_out / "x.glb"),
+                        "--clip", "dance"], capture_output=True, text=True)
+    assert p.returncode == 2 and "cmu_131_01_walk" in p.stderr and "dance" in p.stderr, p.stderr

@@ -3,12 +3,15 @@
 // the lowest skinned vertex, as one JSON object on stdout. It sits in tools/node so that
 // 'three' resolves to tools/node/node_modules.
 //
-//   node tools/node/motion_check.mjs FILE.glb [TIME_S ...]      (no times: the clip's middle)
+//   node tools/node/motion_check.mjs FILE.glb [--clip=NAME] [TIME_S ...]   (no times: the clip's middle;
+//                                                                        default clip: the first)
 import fs from 'fs';
 import * as THREE from 'three';
 import { GLTFLoader } from 'three/examples/jsm/loaders/GLTFLoader.js';
 
-const [file, ...args] = process.argv.slice(2);
+const [file, ...rest] = process.argv.slice(2);
+const wanted = rest.find((a) => a.startsWith('--clip='))?.slice('--clip='.length);
+const args = rest.filter((a) => !a.startsWith('--clip='));
 const buf = fs.readFileSync(file);
 const data = buf.buffer.slice(buf.byteOffset, buf.byteOffset + buf.byteLength);
 const gltf = await new GLTFLoader().parseAsync(data, '');
@@ -16,7 +19,11 @@ if (gltf.animations.length === 0) {
   console.error(`${file}: no animation`);
   process.exit(1);
 }
-const clip = gltf.animations[0];
+const clip = wanted === undefined ? gltf.animations[0] : gltf.animations.find((a) => a.name === wanted);
+if (!clip) {
+  console.error(`${file}: no animation ${wanted}`);
+  process.exit(1);
+}
 const scene = gltf.scene;
 const mixer = new THREE.AnimationMixer(scene);
 // Played once and held at the end, so the last frame is the clip's last, not its first again.

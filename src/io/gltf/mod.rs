@@ -13,7 +13,10 @@ use gltf::accessor::{DataType, Dimensions};
 use gltf::mesh::Mode;
 use gltf::Semantic;
 
+mod clip;
 mod look;
+
+pub use clip::parse_clip;
 
 use super::quote;
 use crate::geometry::{Appearance, Geometry};
