@@ -377,7 +377,7 @@ fn sample(
     let bridge: Vec<Quat> = (0..rig.nodes.len())
         .map(|i| {
             let up = node_parent[rig.nodes[i]]
-                .map(|p| world(p))
+                .map(world)
                 .unwrap_or(Mat4::IDENTITY);
             let (_, up_rot, _) = up.to_scale_rotation_translation();
             let joint_rot = rig.parent[i].map(|p| rig.rot[p]).unwrap_or(Quat::IDENTITY);
@@ -388,7 +388,7 @@ fn sample(
         .nodes
         .first()
         .and_then(|&nd| node_parent[nd])
-        .map(|p| world(p))
+        .map(world)
         .unwrap_or(Mat4::IDENTITY);
     let track_of = |i: usize, prop: Property| {
         tracks
@@ -400,9 +400,9 @@ fn sample(
     for f in 0..frames {
         let t = start + f as f32 / fps;
         let mut local = Vec::with_capacity(count);
-        for i in 0..rig.nodes.len() {
+        for (i, b) in bridge.iter().enumerate() {
             local.push(match track_of(i, Property::Rotation) {
-                Some(track) => (bridge[i] * track.rotation(t)).normalize(),
+                Some(track) => (*b * track.rotation(t)).normalize(),
                 None => match rig.parent[i] {
                     Some(p) => (rig.rot[p].inverse() * rig.rot[i]).normalize(),
                     None => rig.rot[i],
