@@ -34,11 +34,24 @@ const END_PIECE_SHARE: f32 = 0.8;
 /// collarbone, a hip bone).
 const MAX_BEFORE_UPPER: f32 = 1.2;
 
-/// A source bone: from `joint`, whose rotation moves it, to its child `end`.
+/// A source bone: from `joint`, whose rotation moves it, to its child `end`; `from` is where
+/// it begins — `joint` itself, or for a bone in two pieces (a twist joint between them) the
+/// first piece's start.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Segment {
+    pub from: usize,
     pub joint: usize,
     pub end: usize,
+}
+
+impl Segment {
+    fn new(joint: usize, end: usize) -> Self {
+        Segment {
+            from: joint,
+            joint,
+            end,
+        }
+    }
 }
 
 /// A torso bone with where it lies between the pelvis (0) and the neck (1), by length.
@@ -183,13 +196,13 @@ impl Tree {
             .skip(1)
             .filter_map(|&e| {
                 let p = self.parent[e]?;
-                (p != skip && self.len[e] > eps).then_some(Segment { joint: p, end: e })
+                (p != skip && self.len[e] > eps).then_some(Segment::new(p, e))
             })
             .collect()
     }
 
     fn seg_len(&self, s: Segment) -> f32 {
-        self.len[s.end]
+        self.rest[s.end].distance(self.rest[s.from])
     }
 }
 
@@ -222,13 +235,7 @@ pub fn map_skeleton(clip: &Clip) -> Result<BoneMap, String> {
     let spine_path = tree.path(pelvis, head_joint);
     let spine = tree.segments(&spine_path, pelvis, eps);
     if let Some(&next) = tree.path(head_joint, head).get(1) {
-        bones.push((
-            Bone::Head,
-            Segment {
-                joint: head_joint,
-                end: next,
-            },
-        ));
+        bones.push((Bone::Head, Segment::new(head_joint, next)));
     }
     let branch_at = arm_roots
         .iter()
@@ -241,7 +248,9 @@ pub fn map_skeleton(clip: &Clip) -> Result<BoneMap, String> {
     }
 
     let legs = feet.map(|f| tree.segments(&tree.path(pelvis, f), pelvis, eps));
+    let legs = merge_twists(&tree, clip, legs);
     let arms = [0, 1].map(|k| tree.segments(&tree.path(arm_roots[k], hands[k]), arm_roots[k], eps));
+    let arms = merge_twists(&tree, clip, arms);
     let left_leg = left_of_pair(&tree, &legs, feet, pelvis, head, None)?;
     let left_dir = tree.rest[legs[left_leg][0].joint] - tree.rest[legs[1 - left_leg][0].joint];
     let left_arm = left_of_pair(&tree, &arms, hands, pelvis, head, Some(left_dir))?;
@@ -498,6 +507,73 @@ fn limb(
     }
 }
 
+/// Consecutive pieces this near in direction at rest may be one bone...
+const TWIST_ALIGN_DEG: f32 = 10.0;
+/// ... when the joint between them never swings its piece more than this (it only twists)...
+const TWIST_SWING_DEG: f32 = 3.0;
+/// ... while some joint of the limb swings at least this (the clip moves the limb).
+const LIMB_MOVES_DEG: f32 = 10.0;
+
+/// How far a joint's rotation ever swings the bone to its child `end` off its rest
+/// direction over the clip (twist about the bone itself does not count).
+fn swing(clip: &Clip, joint: usize, end: usize) -> f32 {
+    let Some(o) = clip.joints.get(end).and_then(|e| e.offset.try_normalize()) else {
+        return 0.0;
+    };
+    let rest = clip.joints[joint].rest * o;
+    clip.frames
+        .iter()
+        .filter_map(|p| p.local.get(joint))
+        .map(|q| (*q * o).angle_between(rest))
+        .fold(0.0, f32::max)
+}
+
+/// A long bone in two pieces with a twist joint between (as MakeHuman's default skeleton
+/// splits the upper and lower arms and legs) made one bone: pieces in line at rest, the
+/// joint between them never swinging its piece — in either of the twin limbs, so a knee
+/// held straight on one side is told from a twist joint by the other — while the clip
+/// bends the limbs elsewhere. A clip that holds both limbs still cannot tell a twist joint
+/// from a straight knee: nothing is merged.
+fn merge_twists(tree: &Tree, clip: &Clip, limbs: [Vec<Segment>; 2]) -> [Vec<Segment>; 2] {
+    let swings = limbs.clone().map(|l| {
+        l.iter()
+            .map(|s| swing(clip, s.joint, s.end))
+            .collect::<Vec<f32>>()
+    });
+    let moves = swings
+        .iter()
+        .flatten()
+        .any(|&w| w >= LIMB_MOVES_DEG.to_radians());
+    if !moves {
+        return limbs;
+    }
+    let twins = limbs[0].len() == limbs[1].len();
+    let still = |k: usize, i: usize| {
+        let own = swings[k][i] <= TWIST_SWING_DEG.to_radians();
+        own && (!twins || swings[1 - k][i] <= TWIST_SWING_DEG.to_radians())
+    };
+    let dir = |s: &Segment| (tree.rest[s.end] - tree.rest[s.from]).normalize_or_zero();
+    let mut k = 0;
+    limbs.map(|segments| {
+        let mut out: Vec<Segment> = Vec::with_capacity(segments.len());
+        for (i, s) in segments.into_iter().enumerate() {
+            match out.last_mut() {
+                Some(prev)
+                    if prev.end == s.joint
+                        && dir(prev).dot(dir(&s)) >= TWIST_ALIGN_DEG.to_radians().cos()
+                        && still(k, i) =>
+                {
+                    prev.joint = s.joint;
+                    prev.end = s.end;
+                }
+                _ => out.push(s),
+            }
+        }
+        k += 1;
+        out
+    })
+}
+
 /// The hand: from the wrist (past joints of no length that sit there) to the child that
 /// best continues the forearm — the middle of the hand, not the thumb.
 fn hand_segment(tree: &Tree, forearm: Segment) -> Option<Segment> {
@@ -512,7 +588,7 @@ fn hand_segment(tree: &Tree, forearm: Segment) -> Option<Segment> {
             }
             let cos = along.dot((tree.rest[c] - tree.rest[j]).normalize_or_zero());
             if best.is_none_or(|(b, _)| cos > b) {
-                best = Some((cos, Segment { joint: j, end: c }));
+                best = Some((cos, Segment::new(j, c)));
             }
         }
     }

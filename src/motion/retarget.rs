@@ -136,7 +136,7 @@ fn follow_of(
         }
         b => map.get(b)?,
     };
-    let source = (*c * (rest_pos[seg.end] - rest_pos[seg.joint])).try_normalize()?;
+    let source = (*c * (rest_pos[seg.end] - rest_pos[seg.from])).try_normalize()?;
     let own = (tb.tail - tb.head).try_normalize();
     let long = matches!(
         tb.bone,
@@ -319,7 +319,7 @@ fn leg_ratio(map: &BoneMap, target: &Target, rest: &[Vec3]) -> Result<f32, Strin
     let source: f32 = LEG
         .iter()
         .filter_map(|&b| map.get(b))
-        .map(|s| rest[s.end].distance(rest[s.joint]))
+        .map(|s| rest[s.end].distance(rest[s.from]))
         .sum();
     let rig: f32 = LEG
         .iter()

@@ -287,3 +287,72 @@ fn the_rest_pose_retargets_to_the_rest_pose_and_a_bent_elbow_to_a_bent_elbow() {
     // The feet stay where they were: the hips do not move.
     assert!((anim.hips_translation[1] - target.bones[0].head).length() < 1e-4);
 }
+
+#[test]
+fn bones_in_two_pieces_are_one_bone_when_the_clip_bends_the_limb_elsewhere() {
+    // MakeHuman-style: each thigh in two pieces with a twist joint between them.
+    let mut joints = humanoid();
+    for (side, s) in [("Left", 1.0f32), ("Right", -1.0)] {
+        let twist: &'static str = Box::leak(format!("{side}UpLegTwist").into_boxed_str());
+        let up_leg: &'static str = Box::leak(format!("{side}UpLeg").into_boxed_str());
+        let at = joints
+            .iter()
+            .position(|j| j.0 == format!("{side}Leg"))
+            .unwrap();
+        joints[at].1 = Some(twist);
+        joints.push((twist, Some(up_leg), Vec3::new(0.09 * s, 0.735, 0.0)));
+    }
+    // Parents before children: the twist joints move up before the knees.
+    let names = joints_names(&joints);
+    joints.sort_by_key(|j| {
+        let mut depth = 0;
+        let mut p = j.1;
+        while let Some(name) = p {
+            depth += 1;
+            p = humanoid_parent(&names, name);
+        }
+        depth
+    });
+    let mut clip = clip_of(&joints, 1);
+    let still = map_skeleton(&clip);
+    assert!(
+        still.is_err(),
+        "a clip that holds the legs still cannot tell the pieces"
+    );
+    // The left knee bends 60°; the right leg stays straight.
+    let knee = clip
+        .joints
+        .iter()
+        .position(|j| j.name == "LeftLeg")
+        .unwrap();
+    clip.frames[0].local[knee] = Quat::from_rotation_x(1.0);
+    let map = map_skeleton(&clip).unwrap();
+    for side in ["Left", "Right"] {
+        let bone = if side == "Left" {
+            Bone::LeftUpperLeg
+        } else {
+            Bone::RightUpperLeg
+        };
+        let s = map.get(bone).unwrap();
+        assert_eq!(clip.joints[s.from].name, format!("{side}UpLeg"));
+        assert_eq!(clip.joints[s.joint].name, format!("{side}UpLegTwist"));
+        assert_eq!(clip.joints[s.end].name, format!("{side}Leg"));
+    }
+    assert_eq!(
+        mapped(&map, &clip, Bone::RightLowerLeg),
+        pair("RightLeg", "RightFoot")
+    );
+}
+
+fn joints_names(
+    joints: &[(&'static str, Option<&'static str>, Vec3)],
+) -> Vec<(&'static str, Option<&'static str>)> {
+    joints.iter().map(|j| (j.0, j.1)).collect()
+}
+
+fn humanoid_parent(
+    names: &[(&'static str, Option<&'static str>)],
+    name: &str,
+) -> Option<&'static str> {
+    names.iter().find(|j| j.0 == name).and_then(|j| j.1)
+}
