@@ -368,7 +368,7 @@ pub fn write_rig_glb(
 }
 
 /// The rig's bones at rest as a retargeting target (output frame, the glb's node rotations).
-pub fn motion_target(joints: &[ExportJoint], bones: &[Bone]) -> Target {
+pub fn motion_target(joints: &[ExportJoint], bones: &[Bone], up: Vec3) -> Target {
     let rest = export::joint_world_rotations(joints);
     Target {
         bones: joints
@@ -384,6 +384,7 @@ pub fn motion_target(joints: &[ExportJoint], bones: &[Bone]) -> Target {
             })
             .collect(),
         root_parent: Mat4::IDENTITY,
+        up: Some(up),
     }
 }
 
@@ -452,7 +453,7 @@ fn with_scene<T>(
     let animation = match motion {
         Some(m) => {
             let bones: Vec<Bone> = rig.joints.iter().map(|j| j.bone).collect();
-            let target = motion_target(&joints, &bones);
+            let target = motion_target(&joints, &bones, (r * out.rig.up).normalize_or(Vec3::Y));
             Some(retarget(&m.clip, &m.map, &target).map_err(|why| {
                 Error::Internal(format!(
                     "cannot retarget {} onto the rig: {why}",

@@ -160,9 +160,26 @@ fn target_of(root: &json::Root) -> Result<(Target, Vec<json::Index<json::Node>>)
         Target {
             bones: target_bones,
             root_parent,
+            up: recorded_up(root),
         },
         nodes,
     ))
+}
+
+/// The body's up slicerig recorded in the scene's extras (`slicerig.up`), if any.
+fn recorded_up(root: &json::Root) -> Option<Vec3> {
+    let scene = root.scene.map(|s| s.value()).unwrap_or(0);
+    let extras = root.scenes.get(scene)?.extras.as_ref()?;
+    let value: serde_json::Value = serde_json::from_str(extras.get()).ok()?;
+    let up = value.get("slicerig")?.get("up")?.as_array()?;
+    let v: Vec<f32> = up
+        .iter()
+        .filter_map(|x| x.as_f64())
+        .map(|x| x as f32)
+        .collect();
+    (v.len() == 3)
+        .then(|| Vec3::new(v[0], v[1], v[2]))
+        .and_then(Vec3::try_normalize)
 }
 
 /// The child that continues a bone's line: the spine up through the neck, each limb.

@@ -38,6 +38,8 @@ pub struct Target {
     pub bones: Vec<TargetBone>,
     /// World transform of the node that holds the hips (the identity for slicerig's glb).
     pub root_parent: Mat4,
+    /// The body's up in the output frame when the rig knows it (else read from the bones).
+    pub up: Option<Vec3>,
 }
 
 /// The retargeted motion: per bone and frame, the node's local rotation; per frame, the hips
@@ -229,8 +231,11 @@ impl Frames {
         let neck = head_of(Bone::Neck)
             .or_else(|| head_of(Bone::Head))
             .ok_or("the rig has no neck or head")?;
-        let t_axes = body_axes(snap_to_axis(neck - bones[hips].head), lh - rh)
-            .ok_or("the rig's hips, neck and legs are in a line")?;
+        let t_up = target
+            .up
+            .unwrap_or_else(|| snap_to_axis(neck - bones[hips].head));
+        let t_axes =
+            body_axes(t_up, lh - rh).ok_or("the rig's hips, neck and legs are in a line")?;
         let seg = |b: Bone| map.get(b).ok_or(format!("the clip has no {}", b.vrm()));
         let (sl, sr) = (seg(Bone::LeftUpperLeg)?, seg(Bone::RightUpperLeg)?);
         let s_neck = map

@@ -233,6 +233,7 @@ fn target_of(clip: &Clip) -> Target {
             })
             .collect(),
         root_parent: glam::Mat4::IDENTITY,
+        up: None,
     }
 }
 
