@@ -275,6 +275,10 @@ impl<'a> RigJob<'a> {
             let n = out.geometry.positions.len();
             facts.push(count(n, "vertex", "vertices"));
         }
+        if let Some(m) = &self.motion {
+            let frames = count(m.clip.frames.len(), "frame", "frames");
+            facts.push(format!("clip {} ({frames})", m.clip.name));
+        }
         facts.push(count(warnings, "warning", "warnings"));
         format!("wrote {wrote} — {}, {seconds:.1} s", facts.join(", "))
     }
