@@ -1,12 +1,13 @@
 //! Motion capture onto the rig. In: a [`Clip`] (a source skeleton with its rest pose and, per
 //! frame, each joint's local rotation and the root's position — read from BVH by
-//! [`crate::io::read_bvh`]) and a [`Target`] (the rig's bones at rest, in the output frame);
+//! [`crate::io::read_bvh`], or from a skinned glTF rig's animation by
+//! [`crate::io::read_gltf_clip`]) and a [`Target`] (the rig's bones at rest, in the output frame);
 //! out: an [`Animation`] (per frame, each bone's local rotation and the hips' translation)
 //! that the glTF writer turns into animation channels.
 //!
 //! Stages, one module each: [`map`] finds the source's limbs by the skeleton's shape (its five
 //! ends: the head, two hands, two feet; the long bones of each limb), not by one table of
-//! names; [`retarget`] re-expresses each source bone's motion for the rig's own rest pose
+//! names (bones in two pieces joined by a twist joint read as one); [`retarget`] re-expresses each source bone's motion for the rig's own rest pose
 //! (the source bone's rest direction aligned with the rig bone's, the source's twist kept),
 //! scales the root's travel by leg length and keeps the feet on the floor where the source's
 //! are.
