@@ -6,6 +6,16 @@
 //! A file of a folder or a glob that is not a scan by its extension is not read: it
 //! gets a record of its own, status `skipped`, with the reason.
 //! Progress is the caller's business — [`run`] calls back once per finished file.
+//!
+//! For libraries beyond one machine: [`shard`] splits the inputs between N jobs by
+//! name, [`resume`] keeps the report up to date as inputs finish and lets a later run
+//! keep what is done, [`merge`] joins the shards' reports.
+
+pub mod merge;
+pub mod resume;
+pub mod shard;
+
+pub use shard::Shard;
 
 use crate::error::{Error, Result};
 use crate::pipeline::{self, RigOptions};
@@ -249,6 +259,8 @@ pub struct Record {
     /// What of the scan's look could not be kept (a missing texture); in the report only
     /// when there is any.
     pub warnings: Vec<String>,
+    /// The line of an earlier run's report this input keeps (`--resume`).
+    pub kept: Option<serde_json::Value>,
 }
 
 impl Record {
@@ -266,6 +278,19 @@ impl Record {
             failed_checks: Vec::new(),
             skipped: None,
             warnings: Vec::new(),
+            kept: None,
+        }
+    }
+    /// The record of an input whose line of an earlier report is kept as it was.
+    pub fn resumed(input: &Path, line: &serde_json::Value) -> Self {
+        let failed = line["failed_checks"].as_array().into_iter().flatten();
+        Record {
+            output: line["output"].as_str().map(PathBuf::from),
+            failed_checks: failed
+                .filter_map(|c| c.as_str().map(String::from))
+                .collect(),
+            kept: Some(line.clone()),
+            ..Record::new(input)
         }
     }
     /// The record of a file left out, and why.
@@ -281,6 +306,13 @@ impl Record {
     }
     /// "ok", "doubtful" (written with failed self-checks), "error" or "skipped".
     pub fn status(&self) -> &'static str {
+        if let Some(line) = &self.kept {
+            return if line["status"] == "doubtful" {
+                "doubtful"
+            } else {
+                "ok"
+            };
+        }
         if self.skipped.is_some() {
             return "skipped";
         }
@@ -302,8 +334,16 @@ impl Record {
         })
     }
     /// One line of the report (seconds to the microsecond, confidences to 1e-4); a
-    /// skipped file's line adds its `reason`.
+    /// skipped file's line adds its `reason`; a kept line is as it was, with
+    /// `"resumed": true`.
     pub fn to_json(&self) -> serde_json::Value {
+        if let Some(line) = &self.kept {
+            let mut line = line.clone();
+            if let Some(obj) = line.as_object_mut() {
+                obj.insert("resumed".into(), true.into());
+            }
+            return line;
+        }
         let round = |x: f64, scale: f64| (x * scale).round() / scale;
         let timings: Vec<serde_json::Value> = self
             .timings
@@ -417,6 +457,28 @@ pub fn write_debug(dir: &Path, out: &pipeline::RigOutput, opts: &RigOptions) -> 
         .map_err(|e| Error::output(dir, e.to_string()))
 }
 
+/// For each input, the earlier input whose output name it repeats (`None` when the
+/// name is its own): the first input with a given output name owns it.
+pub fn output_owners(inputs: &[PathBuf], out_dir: &Path) -> Vec<Option<usize>> {
+    let mut owner: std::collections::HashMap<PathBuf, usize> = Default::default();
+    inputs
+        .iter()
+        .enumerate()
+        .map(|(k, input)| {
+            let first = *owner.entry(output_for(input, out_dir)).or_insert(k);
+            (first != k).then_some(first)
+        })
+        .collect()
+}
+
+/// What a batch does with one input.
+pub enum Job {
+    /// Rig it.
+    Rig,
+    /// Keep the record of an earlier run (`--resume`).
+    Keep(Box<Record>),
+}
+
 /// Rigs every input on a pool of `opts.threads` threads; `on_done` is called (from the
 /// worker threads) as each input finishes. Records come back in input order. Inputs
 /// whose output name another input already takes fail without being read.
@@ -425,6 +487,25 @@ pub fn run(
     opts: &BatchOptions,
     on_done: &(dyn Fn(&Record) + Sync),
 ) -> Result<Vec<Record>> {
+    let jobs = inputs.iter().map(|_| Job::Rig).collect();
+    run_jobs(inputs, jobs, opts, on_done)
+}
+
+/// [`run`] with a job per input: kept records come back as they are (`on_done` is
+/// not called for them).
+pub fn run_jobs(
+    inputs: &[PathBuf],
+    jobs: Vec<Job>,
+    opts: &BatchOptions,
+    on_done: &(dyn Fn(&Record) + Sync),
+) -> Result<Vec<Record>> {
+    if jobs.len() != inputs.len() {
+        return Err(Error::Internal(format!(
+            "{} jobs for {} inputs",
+            jobs.len(),
+            inputs.len()
+        )));
+    }
     fs::create_dir_all(opts.out_dir)
         .map_err(|e| Error::output(opts.out_dir, format!("cannot create the folder: {e}")))?;
     let threads = if opts.threads == 0 {
@@ -437,26 +518,19 @@ pub fn run(
         .thread_name(|i| format!("slicerig-batch-{i}"))
         .build()
         .map_err(|e| Error::Internal(format!("cannot start {threads} threads: {e}")))?;
-    // The first input with a given output name owns it.
-    let mut owner: std::collections::HashMap<PathBuf, usize> = Default::default();
-    let jobs: Vec<(PathBuf, Option<usize>)> = inputs
-        .iter()
-        .enumerate()
-        .map(|(k, input)| {
-            let out = output_for(input, opts.out_dir);
-            let first = *owner.entry(out.clone()).or_insert(k);
-            (out, (first != k).then_some(first))
-        })
-        .collect();
+    let owners = output_owners(inputs, opts.out_dir);
     let records = pool.install(|| {
         inputs
             .par_iter()
-            .zip(jobs.par_iter())
-            .map(|(input, (output, clash))| {
-                let rec = match clash {
-                    Some(first) => Record {
+            .zip(jobs.into_par_iter())
+            .zip(owners.par_iter())
+            .map(|((input, job), clash)| {
+                let output = output_for(input, opts.out_dir);
+                let rec = match (job, clash) {
+                    (Job::Keep(rec), _) => return *rec,
+                    (_, Some(first)) => Record {
                         error: Some(Error::output(
-                            output,
+                            &output,
                             format!(
                                 "is already the output of {}; rename one of the two inputs",
                                 inputs[*first].display()
@@ -464,7 +538,7 @@ pub fn run(
                         )),
                         ..Record::new(input)
                     },
-                    None => rig_one(input, output, opts),
+                    (Job::Rig, None) => rig_one(input, &output, opts),
                 };
                 on_done(&rec);
                 rec
@@ -507,9 +581,14 @@ pub fn summary_table(records: &[Record]) -> String {
                 r.input.display().to_string(),
                 r.status().to_string(),
                 format!("{:.2}", r.seconds),
-                r.short_error()
-                    .or_else(|| r.skipped.clone())
-                    .unwrap_or_else(|| r.failed_checks.join(", ")),
+                match (&r.kept, r.failed_checks.is_empty()) {
+                    (Some(_), true) => "kept from the last report".to_string(),
+                    (Some(_), false) => format!("kept: {}", r.failed_checks.join(", ")),
+                    (None, _) => r
+                        .short_error()
+                        .or_else(|| r.skipped.clone())
+                        .unwrap_or_else(|| r.failed_checks.join(", ")),
+                },
             ]
         })
         .collect();

@@ -4,17 +4,18 @@ mod cli;
 
 use clap::{Parser, Subcommand};
 use cli::args::{self, Common, FormatArg, ParamArgs, RigArgs};
+use cli::batch::{BatchArgs, ReportCmd};
 use cli::checks;
 use cli::pictures::{self, debug_after_failure};
 use cli::ui::{self, count, file_name, Ui};
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use slicerig::batch::{self, BatchOptions, Record};
+use indicatif::ProgressBar;
+use slicerig::batch;
 use slicerig::error::{Error, Result};
 use slicerig::motion::Motion;
 use slicerig::pipeline::{self, RigOptions, RigOutput};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 const EXIT_CODES: &str = "\
 Exit codes:
@@ -106,27 +107,22 @@ enum Cmd {
         force: bool,
     },
     /// Rig every scan of a folder or a glob into OUTDIR/<stem>.glb, in parallel, and
-    /// write OUTDIR/report.jsonl (one JSON line per input).
+    /// write OUTDIR/report.jsonl (one JSON line per input); --shard K/N rigs one share
+    /// of them, --resume continues an interrupted run.
     #[command(after_help = EXIT_CODES)]
     Batch {
-        /// Folders (their .ply .obj .glb .gltf .xyz .pts .csv .txt files; other files are
-        /// listed as skipped), globs with * and ? in the file name (quote them:
-        /// 'scans/*_scan.ply'), or files.
-        #[arg(required = true)]
-        inputs: Vec<PathBuf>,
-        /// Output folder (created if missing).
-        #[arg(short, long)]
-        output: PathBuf,
-        /// Scans rigged at once (default: one per available core).
-        #[arg(short, long, default_value_t = 0, hide_default_value = true)]
-        jobs: usize,
-        /// The report file (default: OUTDIR/report.jsonl).
-        #[arg(long)]
-        report: Option<PathBuf>,
+        #[command(flatten)]
+        batch: BatchArgs,
         #[command(flatten)]
         rig: RigArgs,
         #[command(flatten)]
         common: Common,
+    },
+    /// Batch reports: `report merge` joins the reports of a sharded batch into one.
+    #[command(after_help = EXIT_CODES)]
+    Report {
+        #[command(subcommand)]
+        cmd: ReportCmd,
     },
     /// Describe a scan: points, bounds, guessed unit, detected up and front, skeleton
     /// parts and heights. Writes nothing.
@@ -372,97 +368,6 @@ fn skeleton_cmd(ui: &Ui, input: &Path, output: &Path, common: &Common) -> Result
     Ok(())
 }
 
-/// The batch's progress bar (hidden when not [`Ui::live`]).
-fn batch_progress(ui: &Ui, files: usize) -> ProgressBar {
-    let pb = if ui.live() {
-        ProgressBar::with_draw_target(Some(files as u64), ProgressDrawTarget::stderr())
-    } else {
-        ProgressBar::hidden()
-    };
-    if let Ok(style) = ProgressStyle::with_template(
-        "{spinner} [{elapsed_precise}] {wide_bar} {pos}/{len} ETA {eta} {msg}",
-    ) {
-        pb.set_style(style);
-    }
-    pb.enable_steady_tick(Duration::from_millis(200));
-    pb
-}
-
-/// Runs a batch; returns its exit code.
-fn batch_cmd(
-    ui: &Ui,
-    inputs: &[PathBuf],
-    out_dir: &Path,
-    jobs: usize,
-    report: Option<&Path>,
-    rig: &RigArgs,
-    common: &Common,
-) -> Result<i32> {
-    let start = Instant::now();
-    pictures::check_debug_dir(common.debug_dir.as_deref())?;
-    let opts = rig.options(common.params.params(), Path::new("--up/--front"))?;
-    let found = batch::collect_inputs(inputs)?;
-    for note in &found.notes {
-        eprintln!("slicerig: {note}");
-    }
-    if found.files.is_empty() {
-        let skipped = match found.skipped.len() {
-            0 => String::new(),
-            n => format!(" ({} of other types skipped)", count(n, "file", "files")),
-        };
-        return Err(Error::bad_input(
-            inputs.first().map_or(Path::new("."), |p| p.as_path()),
-            format!("no scan files to rig{skipped}"),
-        ));
-    }
-    let report_path = report
-        .map(Path::to_path_buf)
-        .unwrap_or_else(|| out_dir.join("report.jsonl"));
-    // Refused before any work: the report is an output like the others.
-    if report_path.exists() && !common.force {
-        return Err(Error::output(
-            &report_path,
-            "already exists; pass --force to replace it (or --report FILE)",
-        ));
-    }
-    let bopts = BatchOptions {
-        rig: &opts,
-        out_dir,
-        force: common.force,
-        debug_dir: common.debug_dir.as_deref(),
-        threads: jobs,
-    };
-    let pb = batch_progress(ui, found.files.len());
-    let verbose = ui.verbose;
-    let on_done = |r: &Record| {
-        pb.inc(1);
-        pb.set_message(file_name(&r.input));
-        if let Some(e) = &r.error {
-            pb.suspend(|| eprintln!("slicerig: {e}"));
-        } else if verbose {
-            pb.suspend(|| eprintln!("{}", ui::timings(&r.input, &r.timings, r.seconds)));
-        }
-    };
-    let records = batch::run(&found.files, &bopts, &on_done);
-    pb.finish_and_clear();
-    let mut records = records?;
-    records.extend(found.skipped.iter().map(|(f, why)| Record::skipped(f, why)));
-    batch::write_atomic(
-        &report_path,
-        batch::report_jsonl(&records).as_bytes(),
-        common.force,
-    )?;
-    if !ui.quiet {
-        print!("{}", batch::summary_table(&records));
-        println!(
-            "{:.1} s; report: {}",
-            start.elapsed().as_secs_f64(),
-            report_path.display()
-        );
-    }
-    Ok(batch::exit_code(&records))
-}
-
 fn run(cli: Cli) -> Result<i32> {
     let ui = Ui::new(cli.quiet, cli.verbose);
     match &cli.cmd {
@@ -498,14 +403,8 @@ fn run(cli: Cli) -> Result<i32> {
             output,
             force,
         } => animate_cmd(&ui, [rig, clip, output], clip_name.as_deref(), *force).map(|_| 0),
-        Cmd::Batch {
-            inputs,
-            output,
-            jobs,
-            report,
-            rig,
-            common,
-        } => batch_cmd(&ui, inputs, output, *jobs, report.as_deref(), rig, common),
+        Cmd::Batch { batch, rig, common } => cli::batch::batch_cmd(&ui, batch, rig, common),
+        Cmd::Report { cmd } => cli::batch::report_cmd(&ui, cmd),
         Cmd::Inspect {
             input,
             json,
