@@ -1,9 +1,11 @@
 //! `slicerig batch` and `slicerig inspect` as a user meets them: good scans rigged,
 //! broken ones reported one by one without stopping the rest, a report line per
-//! input, exit codes, globs, no overwriting; `inspect` describes and writes nothing.
+//! input, exit codes, globs, no overwriting; shards that together rig one run's inputs,
+//! a killed run resumed, shard reports merged; `inspect` describes and writes nothing.
 
 mod common;
-use common::samples;
+use common::{samples, shared_cases};
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -307,4 +309,313 @@ fn help_documents_the_exit_codes() {
     }
     let o = slicerig(&["batch", "--help"], Path::new("."));
     assert!(text(&o.stdout).contains("2  bad input"));
+}
+
+/// `lib/`, a small scan library: the sample scan under four names, the sample mesh, two
+/// of the shared dev scans when they are there, a broken scan, and a file and a folder
+/// that are not scans.
+fn library(root: &Path) {
+    let dir = root.join("lib");
+    std::fs::create_dir_all(dir.join("more")).expect("lib/more/");
+    let scan = std::fs::read(samples().join("scan.ply")).expect("samples/scan.ply");
+    for name in ["ann", "ben", "cat", "dan"] {
+        std::fs::write(dir.join(format!("{name}_scan.ply")), &scan).expect("write");
+    }
+    std::fs::copy(samples().join("mesh.obj"), dir.join("mesh.obj")).expect("copy");
+    if let Some(shared) = shared_cases() {
+        for name in ["neutral_tpose_scan.ply", "female_walk_scan.ply"] {
+            if shared.join(name).is_file() {
+                std::fs::copy(shared.join(name), dir.join(name)).expect("copy");
+            }
+        }
+    }
+    std::fs::write(dir.join("empty.ply"), b"").expect("write");
+    std::fs::write(dir.join("notes.md"), b"# not a scan\n").expect("write");
+}
+
+/// Status by input.
+fn statuses(lines: &[serde_json::Value]) -> BTreeMap<String, String> {
+    lines
+        .iter()
+        .map(|l| {
+            let s = |k: &str| l[k].as_str().unwrap_or_default().to_string();
+            (s("input"), s("status"))
+        })
+        .collect()
+}
+
+/// The `.glb` files of `dir` with their modification times.
+fn glbs(dir: &Path) -> BTreeMap<String, std::time::SystemTime> {
+    std::fs::read_dir(dir)
+        .expect("dir")
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().ends_with(".glb"))
+        .map(|e| {
+            let t = e.metadata().and_then(|m| m.modified()).expect("mtime");
+            (e.file_name().to_string_lossy().to_string(), t)
+        })
+        .collect()
+}
+
+#[test]
+fn two_shards_rig_the_inputs_of_one_run_once_and_their_reports_merge_into_it() {
+    let root = fresh_dir("shards");
+    library(&root);
+    let o = slicerig(&["batch", "lib", "-o", "all", "-j", "2"], &root);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
+    let all = statuses(&report(&root.join("all/report.jsonl")));
+
+    // Both shards into one folder, each with its own report.
+    let mut seen: BTreeMap<String, String> = BTreeMap::new();
+    let mut first = Vec::new();
+    for k in 1..=2 {
+        let shard = format!("{k}/2");
+        let o = slicerig(
+            &["batch", "lib", "-o", "out", "-j", "2", "--shard", &shard],
+            &root,
+        );
+        let out = text(&o.stdout);
+        assert!(
+            matches!(o.status.code(), Some(0 | 2)),
+            "{}",
+            text(&o.stderr)
+        );
+        assert!(out.contains(&format!("shard {shard}: ")), "{out}");
+        let lines = report(&root.join(format!("out/report-{k}-of-2.jsonl")));
+        assert!(
+            lines.iter().any(|l| l["status"] == "ok"),
+            "shard {shard} rigged nothing: {lines:?}"
+        );
+        for l in &lines {
+            assert_eq!(l["shard"], shard.as_str(), "{l}");
+        }
+        for (input, status) in statuses(&lines) {
+            if k == 1 && status != "skipped" {
+                first.push(input.clone());
+            }
+            assert!(
+                seen.insert(input.clone(), status).is_none(),
+                "{input} twice"
+            );
+        }
+    }
+    assert_eq!(seen, all, "the shards together are not the unsharded run");
+    let names = |d: &str| glbs(&root.join(d)).into_keys().collect::<Vec<_>>();
+    assert_eq!(names("out"), names("all"));
+    assert!(!root.join("out/report.jsonl").exists());
+
+    // The same files named one by one, spelt otherwise and in reverse: the same shard.
+    let mut files: Vec<String> = all
+        .iter()
+        .filter(|(_, s)| *s != "skipped")
+        .map(|(i, _)| format!("./{i}"))
+        .collect();
+    files.reverse();
+    let mut args: Vec<&str> = vec!["-q", "batch", "-o", "again", "--shard", "1/2"];
+    args.extend(files.iter().map(String::as_str));
+    let o = slicerig(&args, &root);
+    assert!(
+        matches!(o.status.code(), Some(0 | 2)),
+        "{}",
+        text(&o.stderr)
+    );
+    let mut again: Vec<String> = statuses(&report(&root.join("again/report-1-of-2.jsonl")))
+        .into_keys()
+        .map(|i| i.trim_start_matches("./").to_string())
+        .collect();
+    again.sort();
+    first.sort();
+    assert_eq!(again, first);
+
+    // Merged, in any order, the reports are the unsharded run's.
+    let (r1, r2) = ("out/report-1-of-2.jsonl", "out/report-2-of-2.jsonl");
+    let o = slicerig(&["report", "merge", r2, r1, "-o", "merged.jsonl"], &root);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let out = text(&o.stdout);
+    assert!(
+        out.contains(&format!("{} inputs from 2 reports: ", all.len())),
+        "{out}"
+    );
+    assert!(out.contains("1 error, 2 skipped"), "{out}");
+    assert_eq!(statuses(&report(&root.join("merged.jsonl"))), all);
+
+    // An input twice with different results is refused, in one line, and nothing written.
+    let one = std::fs::read_to_string(root.join(r1)).expect("report");
+    let ok_line = one
+        .lines()
+        .find(|l| l.contains(r#""status":"ok""#))
+        .expect("an ok line");
+    let other = ok_line.replace(r#""status":"ok""#, r#""status":"error""#);
+    std::fs::write(root.join("other.jsonl"), format!("{other}\n")).expect("write");
+    let o = slicerig(
+        &["report", "merge", r1, "other.jsonl", "-o", "m.jsonl"],
+        &root,
+    );
+    assert_eq!(o.status.code(), Some(2));
+    let err = text(&o.stderr);
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(
+        err.contains("other.jsonl: line 1: ") && err.contains("another result"),
+        "{err}"
+    );
+    assert!(!root.join("m.jsonl").exists());
+}
+
+#[test]
+fn resume_redoes_only_what_a_killed_run_left_undone() {
+    let root = fresh_dir("resume");
+    library(&root);
+    let run = |extra: &[&str]| {
+        let mut args = vec!["batch", "lib", "-o", "out", "-j", "2"];
+        args.extend(extra);
+        slicerig(&args, &root)
+    };
+    let o = run(&[]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
+    let path = root.join("out/report.jsonl");
+    let before = report(&path);
+    let ok: Vec<&serde_json::Value> = before.iter().filter(|l| l["status"] == "ok").collect();
+    assert!(ok.len() >= 5, "{before:?}");
+    let glb_of = |l: &serde_json::Value| root.join(l["output"].as_str().expect("output"));
+    let times = glbs(&root.join("out"));
+
+    // A killed run: two outputs never written, one line missing and one cut short.
+    let (a, b) = (ok[0], ok[1]);
+    std::fs::remove_file(glb_of(a)).expect("rm");
+    std::fs::remove_file(glb_of(b)).expect("rm");
+    let text_of = |l: &serde_json::Value| l.to_string();
+    let mut cut: String = before
+        .iter()
+        .filter(|l| *l != a && *l != b)
+        .map(|l| text_of(l) + "\n")
+        .collect();
+    let b_line = text_of(b);
+    cut.push_str(&b_line[..b_line.len() / 2]);
+    std::fs::write(&path, cut).expect("write");
+
+    let o = run(&["--resume"]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
+    let out = text(&o.stdout);
+    // Rigged again: the two, and the broken scan (errors are retried).
+    let line = format!(
+        "resume: {} kept from out/report.jsonl, 3 rigged again",
+        ok.len() - 2
+    );
+    assert!(out.contains(&line), "{out}");
+    assert!(
+        out.contains("1 unreadable line of the report ignored"),
+        "{out}"
+    );
+    let after = report(&path);
+    assert_eq!(statuses(&after), statuses(&before));
+    for l in &after {
+        let redone = [a, b].iter().any(|x| x["input"] == l["input"]) || l["status"] != "ok";
+        assert_eq!(l["resumed"] == true, !redone, "{l}");
+    }
+    let now = glbs(&root.join("out"));
+    assert_eq!(now.len(), times.len());
+    let changed: Vec<&String> = now
+        .keys()
+        .filter(|k| times.get(*k) != now.get(*k))
+        .collect();
+    let mut expect: Vec<String> = [a, b]
+        .iter()
+        .map(|l| {
+            glb_of(l)
+                .file_name()
+                .map(|n| n.to_string_lossy().to_string())
+        })
+        .map(Option::unwrap_or_default)
+        .collect();
+    expect.sort();
+    assert_eq!(changed, expect.iter().collect::<Vec<_>>());
+
+    // Nothing left to do but the broken scan.
+    let o = run(&["--resume"]);
+    let line = format!(
+        "resume: {} kept from out/report.jsonl, 1 rigged again",
+        ok.len()
+    );
+    assert!(text(&o.stdout).contains(&line), "{}", text(&o.stdout));
+
+    // An output older than its scan is rigged again, but replaced only with --force.
+    let c = ok[2];
+    let input = root.join(c["input"].as_str().expect("input"));
+    let old = std::fs::metadata(&input)
+        .and_then(|m| m.modified())
+        .expect("mtime")
+        - std::time::Duration::from_secs(3600);
+    std::fs::File::options()
+        .write(true)
+        .open(glb_of(c))
+        .and_then(|f| f.set_modified(old))
+        .expect("set mtime");
+    let o = run(&["--resume"]);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o.stderr));
+    assert!(text(&o.stdout).contains("1 output older than the scan"));
+    let lines = report(&path);
+    let l = line_for(&lines, c["input"].as_str().unwrap_or_default());
+    assert!(
+        l["error"].as_str().is_some_and(|e| e.contains("--force")),
+        "{l}"
+    );
+    assert_eq!(
+        glbs(&root.join("out")).get(&name_of(&glb_of(c))),
+        Some(&old)
+    );
+    let o = run(&["--resume", "--force"]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
+    let lines = report(&path);
+    assert_eq!(statuses(&lines), statuses(&before));
+    let kept = lines.iter().filter(|l| l["resumed"] == true).count();
+    assert_eq!(kept, ok.len() - 1);
+    no_temporaries(&root.join("out"));
+
+    // A report with no line for the inputs named (another folder, other arguments) is
+    // not emptied by a resume.
+    let saved = std::fs::read(&path).expect("report");
+    std::fs::create_dir_all(root.join("lib2")).expect("lib2/");
+    std::fs::copy(
+        root.join("lib/ann_scan.ply"),
+        root.join("lib2/zed_scan.ply"),
+    )
+    .expect("copy");
+    let o = slicerig(&["batch", "lib2", "-o", "out", "--resume"], &root);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(text(&o.stderr).contains("has no line for these inputs"));
+    assert_eq!(std::fs::read(&path).expect("report"), saved);
+    assert!(!root.join("out/zed_scan.glb").exists());
+}
+
+fn name_of(p: &Path) -> String {
+    p.file_name()
+        .map(|n| n.to_string_lossy().to_string())
+        .unwrap_or_default()
+}
+
+#[test]
+fn bad_shards_are_refused_in_one_line_and_an_empty_shard_is_no_error() {
+    let root = fresh_dir("bad-shard");
+    let scan = samples().join("scan.ply");
+    let scan = scan.to_string_lossy();
+    for bad in ["0/2", "3/2", "a/b", "1/0"] {
+        let o = slicerig(&["batch", &scan, "-o", "out", "--shard", bad], &root);
+        assert_eq!(o.status.code(), Some(2), "{bad}");
+        let err = text(&o.stderr);
+        assert_eq!(err.lines().count(), 1, "{err}");
+        assert!(
+            err.starts_with(&format!("slicerig: --shard {bad}: ")),
+            "{err}"
+        );
+        assert!(!root.join("out").exists(), "{bad}: something was written");
+    }
+    // The shard scan.ply is not in: nothing to rig, an empty report, exit 0.
+    let k = 3 - slicerig::batch::shard::shard_of(Path::new("scan.ply"), 2);
+    let o = slicerig(
+        &["batch", &scan, "-o", "out", "--shard", &format!("{k}/2")],
+        &root,
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    assert!(text(&o.stdout).contains(&format!("shard {k}/2: 0 of 1 scans")));
+    assert!(report(&root.join(format!("out/report-{k}-of-2.jsonl"))).is_empty());
 }

@@ -30,6 +30,10 @@ pub struct Plan {
     /// Lines of the report that are not JSON objects naming an input (a line cut short
     /// when the run was killed): their inputs are rigged again.
     pub unreadable: usize,
+    /// Inputs of this run the report has a line for.
+    pub matched: usize,
+    /// Inputs of the report that are not inputs of this run: their lines are dropped.
+    pub dropped: usize,
 }
 
 /// The same file, or the path as it is when it cannot be resolved.
@@ -77,14 +81,16 @@ fn not_older(b: &Path, a: &Path) -> bool {
 pub fn plan(inputs: &[PathBuf], out_dir: &Path, report: &Path) -> Result<Plan> {
     let (lines, unreadable) = read_lines(report)?;
     let owners = output_owners(inputs, out_dir);
-    let (mut kept, mut stale) = (0, 0);
+    let (mut kept, mut stale, mut matched) = (0, 0, 0);
     let jobs = inputs
         .iter()
         .zip(&owners)
         .map(|(input, clash)| {
             let output = output_for(input, out_dir);
+            let line = lines.get(&file_key(input));
+            matched += usize::from(line.is_some());
             // The line that says this input wrote this output.
-            let done = lines.get(&file_key(input)).filter(|l| {
+            let done = line.filter(|l| {
                 clash.is_none()
                     && matches!(l["status"].as_str(), Some("ok" | "doubtful"))
                     && l["output"]
@@ -109,6 +115,8 @@ pub fn plan(inputs: &[PathBuf], out_dir: &Path, report: &Path) -> Result<Plan> {
         kept,
         stale,
         unreadable,
+        matched,
+        dropped: lines.len() - matched,
     })
 }
 
@@ -184,5 +192,80 @@ pub fn fresh(inputs: usize) -> Plan {
         kept: 0,
         stale: 0,
         unreadable: 0,
+        matched: 0,
+        dropped: 0,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::time::Duration;
+
+    fn line(input: &Path, status: &str, output: Option<&Path>) -> String {
+        let v = serde_json::json!({
+            "input": input.display().to_string(),
+            "status": status,
+            "output": output.map(|o| o.display().to_string()),
+            "failed_checks": if status == "doubtful" { vec!["arms"] } else { vec![] },
+        });
+        format!("{v}\n")
+    }
+
+    #[test]
+    fn keeps_only_what_is_done_and_up_to_date() {
+        let dir = std::env::temp_dir().join(format!("slicerig-resume-{}", std::process::id()));
+        let _ = fs::remove_dir_all(&dir);
+        let (inp, out) = (dir.join("in"), dir.join("out"));
+        fs::create_dir_all(&inp).expect("in/");
+        fs::create_dir_all(&out).expect("out/");
+        let names = ["done", "doubt", "gone", "old", "failed", "unlisted", "cut"];
+        let mut inputs: Vec<PathBuf> = names.iter().map(|n| inp.join(format!("{n}.ply"))).collect();
+        // Same output name as done.ply: never kept, its line notwithstanding.
+        inputs.push(inp.join("done.obj"));
+        for i in &inputs {
+            fs::write(i, b"scan").expect("input");
+        }
+        let glb = |n: &str| out.join(format!("{n}.glb"));
+        for n in ["done", "doubt", "old", "failed", "unlisted", "cut"] {
+            fs::write(glb(n), b"glTF").expect("glb");
+        }
+        let an_hour_ago = fs::metadata(&inputs[3])
+            .and_then(|m| m.modified())
+            .expect("mtime")
+            - Duration::from_secs(3600);
+        fs::File::options()
+            .write(true)
+            .open(glb("old"))
+            .and_then(|f| f.set_modified(an_hour_ago))
+            .expect("set mtime");
+        let mut report = String::new();
+        for (i, status) in [(0, "ok"), (1, "doubtful"), (2, "ok"), (3, "ok"), (7, "ok")] {
+            let n = inputs[i]
+                .file_stem()
+                .map(|s| s.to_string_lossy().to_string());
+            report += &line(&inputs[i], status, Some(&glb(&n.unwrap_or_default())));
+        }
+        report += &line(&inputs[4], "error", None);
+        let cut = line(&inputs[6], "ok", Some(&glb("cut")));
+        report += &cut[..cut.len() / 2];
+        let path = dir.join("report.jsonl");
+        fs::write(&path, report).expect("report");
+
+        let p = plan(&inputs, &out, &path).expect("plan");
+        let kept: Vec<bool> = p.jobs.iter().map(|j| matches!(j, Job::Keep(_))).collect();
+        assert_eq!(kept, [true, true, false, false, false, false, false, false]);
+        assert_eq!((p.kept, p.stale, p.unreadable, p.dropped), (2, 1, 1, 0));
+        // Without done.ply, done.obj owns done.glb, and its line is kept.
+        let fewer = plan(&inputs[1..], &out, &path).expect("plan");
+        assert_eq!((fewer.kept, fewer.dropped), (2, 1));
+        if let Job::Keep(r) = &p.jobs[1] {
+            assert_eq!(r.status(), "doubtful");
+            assert_eq!(r.to_json()["resumed"], true);
+            assert_eq!(r.failed_checks, ["arms"]);
+        }
+        let none = plan(&inputs, &out, &dir.join("missing.jsonl")).expect("plan");
+        assert_eq!((none.kept, none.unreadable), (0, 0));
+        let _ = fs::remove_dir_all(&dir);
     }
 }

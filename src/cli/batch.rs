@@ -126,6 +126,10 @@ fn resume_line(plan: &Plan, report: &Path) -> String {
             " ({n} older than the scan: replaced only with --force)"
         ));
     }
+    if plan.dropped > 0 {
+        let n = count(plan.dropped, "line", "lines");
+        line.push_str(&format!("; dropped {n} of inputs not named this time"));
+    }
     if plan.unreadable > 0 {
         let n = count(plan.unreadable, "unreadable line", "unreadable lines");
         line.push_str(&format!("; {n} of the report ignored"));
@@ -146,7 +150,16 @@ pub fn batch_cmd(ui: &Ui, args: &BatchArgs, rig: &RigArgs, common: &Common) -> R
         .clone()
         .unwrap_or_else(|| out_dir.join(shard.map_or("report.jsonl".into(), |s| s.report_name())));
     let plan = if args.resume {
-        resume::plan(&found.files, out_dir, &report_path)?
+        let plan = resume::plan(&found.files, out_dir, &report_path)?;
+        // A report none of whose lines is for these inputs is kept unless asked:
+        // resuming from another folder, or with other arguments, would empty it.
+        if plan.matched == 0 && plan.dropped > 0 && !common.force {
+            return Err(Error::output(
+                &report_path,
+                "has no line for these inputs (resume from the folder the batch ran in, with its arguments; --force starts the report over)",
+            ));
+        }
+        plan
     } else if report_path.exists() && !common.force {
         // Refused before any work: the report is an output like the others.
         return Err(Error::output(
