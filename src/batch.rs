@@ -228,12 +228,13 @@ pub type Timings = Vec<(String, f64)>;
 /// caller's `extra` wall times. `rig_seconds` is the wall time of `pipeline::rig_file`.
 pub fn rig_timings(out: &pipeline::RigOutput, rig_seconds: f64, extra: &[(&str, f64)]) -> Timings {
     let stages = &out.skeleton.stages.timings;
-    let mut t: Timings = stages.iter().map(|(s, v)| (s.to_string(), *v)).collect();
-    let inside: f64 = stages.iter().map(|(_, v)| v).sum();
-    t.push((
-        "read, other attempts, rig and weights".into(),
-        (rig_seconds - inside).max(0.0),
-    ));
+    let mut t: Timings = out.timings.iter().take(1).cloned().collect();
+    t.extend(out.timings.iter().skip(1).take(2).cloned());
+    t.extend(stages.iter().map(|(s, v)| (s.to_string(), *v)));
+    t.extend(out.timings.iter().skip(3).cloned());
+    let counted: f64 = t.iter().map(|(_, v)| v).sum();
+    // What no step timed: the body frame's and the output's bookkeeping between them.
+    t.push(("other".into(), (rig_seconds - counted).max(0.0)));
     t.extend(extra.iter().map(|(s, v)| (s.to_string(), *v)));
     t
 }

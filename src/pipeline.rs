@@ -13,6 +13,7 @@ use crate::skeleton::seams::{self, Seam, SurfaceGraph};
 use crate::skeleton::{self, SkeletonParams, SkeletonResult};
 use glam::{Mat3, Mat4, Vec3};
 use std::path::Path;
+use std::time::Instant;
 
 mod vrm;
 pub use vrm::{write_rig_vrm, VrmRest, VRM_FRAME_INPUT_REFUSED};
@@ -151,6 +152,9 @@ pub struct RigOutput {
     /// The self-check of the rig (every check, passed or not).
     pub check: RigCheck,
     pub weights: skin::Weights,
+    /// Wall times of the steps around the skeleton's stages: read, sample, other
+    /// readings, rigs and their self-checks, weights.
+    pub timings: Vec<(String, f64)>,
 }
 
 /// Up, front and standing height of the body, refined on a first rig: up from the
@@ -210,6 +214,8 @@ pub struct Rigged {
     pub stature: f32,
     pub rig: Rig,
     pub check: RigCheck,
+    /// Wall times of the steps around the skeleton's own stages, in order.
+    pub timings: Vec<(String, f64)>,
 }
 
 /// The rig of one skeleton and its self-check: the body frame refined on a first rig,
@@ -264,16 +270,23 @@ fn assemble(
 /// with `allow_doubtful`, the first rig is returned with its failures). Errors name the
 /// file.
 pub fn rig_of(path: &Path, geometry: &Geometry, opts: &RigOptions) -> Result<Rigged> {
+    let t = Instant::now();
     let pts = slicing_points(geometry);
+    let sampled = t.elapsed().as_secs_f64();
     // The rigs the self-check saw: the one that passed is taken (extraction stops at
     // it); the first offered is the one returned when none passed.
     let (mut first, mut accepted) = (None, None);
+    let (mut rigs, mut rig_seconds) = (0usize, 0.0f64);
+    let t = Instant::now();
     let sk = skeleton::extract_parted(
         &pts,
         &|| surface_seams(geometry, &pts),
         &opts.params,
         &mut |sk| {
+            let t = Instant::now();
             let assembled = assemble(geometry, &pts, sk, opts);
+            rigs += 1;
+            rig_seconds += t.elapsed().as_secs_f64();
             let passed = assembled.2.passed();
             if first.is_none() {
                 first = Some(assembled.clone());
@@ -285,6 +298,7 @@ pub fn rig_of(path: &Path, geometry: &Geometry, opts: &RigOptions) -> Result<Rig
         },
     )
     .map_err(|e| Error::bad_input(path, refusal(pts.len(), e.0)))?;
+    let extracted = t.elapsed().as_secs_f64();
     let (rig, stature, check) = match accepted.or(first) {
         Some(a) => a,
         None => assemble(geometry, &pts, &sk, opts),
@@ -299,21 +313,46 @@ pub fn rig_of(path: &Path, geometry: &Geometry, opts: &RigOptions) -> Result<Rig
             ),
         ));
     }
+    // The accepted skeleton's own stages are timed inside it; the rest of the extraction
+    // is the readings tried before it (and their rigs, timed apart).
+    let stages: f64 = sk.stages.timings.iter().map(|(_, v)| v).sum();
+    let timings = vec![
+        ("sample the surface".to_string(), sampled),
+        (
+            "skeleton readings tried before this one".to_string(),
+            (extracted - rig_seconds - stages).max(0.0),
+        ),
+        (
+            format!(
+                "rig and self-check ({rigs} {})",
+                if rigs == 1 { "rig" } else { "rigs" }
+            ),
+            rig_seconds,
+        ),
+    ];
     Ok(Rigged {
         slicing_points: pts,
         skeleton: sk,
         stature,
         rig,
         check,
+        timings,
     })
 }
 
 /// Loads, extracts the skeleton, builds the rig and the weights, all in the input frame.
 pub fn rig_file(path: &Path, opts: &RigOptions) -> Result<RigOutput> {
+    let t = Instant::now();
     let (geometry, appearance) = io::load_scan(path)?;
+    let read = t.elapsed().as_secs_f64();
     let r = rig_of(path, &geometry, opts)?;
+    let t = Instant::now();
     let weights = skin::skin_weights(&geometry, &r.rig);
+    let mut timings = vec![("read".to_string(), read)];
+    timings.extend(r.timings);
+    timings.push(("skin weights".to_string(), t.elapsed().as_secs_f64()));
     Ok(RigOutput {
+        timings,
         geometry,
         appearance,
         slicing_points: r.slicing_points,
