@@ -219,19 +219,14 @@ pub fn check_output(input: &Path, output: &Path, force: bool) -> Result<()> {
 /// Writes `bytes` atomically; see [`crate::export::write_atomic`].
 pub use crate::export::write_atomic;
 
-/// Seconds per stage of one rig: the skeleton's own stages, then the wall time of
-/// everything else around them.
+/// Seconds per named step of one rig, in the order they ran.
 pub type Timings = Vec<(String, f64)>;
 
-/// The stage timings of a finished rig: each skeleton stage, the rest of the rig
-/// (reading the file, earlier skeleton attempts, the rig and the weights), and the
-/// caller's `extra` wall times. `rig_seconds` is the wall time of `pipeline::rig_file`.
+/// The step timings of a finished rig (the pipeline's own, from reading the file to the
+/// weights), what of `rig_seconds` — the wall time of `pipeline::rig_file` — no step
+/// timed, and the caller's `extra` wall times.
 pub fn rig_timings(out: &pipeline::RigOutput, rig_seconds: f64, extra: &[(&str, f64)]) -> Timings {
-    let stages = &out.skeleton.stages.timings;
-    let mut t: Timings = out.timings.iter().take(1).cloned().collect();
-    t.extend(out.timings.iter().skip(1).take(2).cloned());
-    t.extend(stages.iter().map(|(s, v)| (s.to_string(), *v)));
-    t.extend(out.timings.iter().skip(3).cloned());
+    let mut t = out.timings.clone();
     let counted: f64 = t.iter().map(|(_, v)| v).sum();
     // What no step timed: the body frame's and the output's bookkeeping between them.
     t.push(("other".into(), (rig_seconds - counted).max(0.0)));

@@ -152,8 +152,8 @@ pub struct RigOutput {
     /// The self-check of the rig (every check, passed or not).
     pub check: RigCheck,
     pub weights: skin::Weights,
-    /// Wall times of the steps around the skeleton's stages: read, sample, other
-    /// readings, rigs and their self-checks, weights.
+    /// Wall times of the steps, in order: read, sample, the readings tried first, the
+    /// kept skeleton's stages, the rigs and their self-checks, the weights.
     pub timings: Vec<(String, f64)>,
 }
 
@@ -214,7 +214,8 @@ pub struct Rigged {
     pub stature: f32,
     pub rig: Rig,
     pub check: RigCheck,
-    /// Wall times of the steps around the skeleton's own stages, in order.
+    /// Wall times of the steps, in order: sampling, the readings tried first, the kept
+    /// skeleton's stages, the rigs and their self-checks.
     pub timings: Vec<(String, f64)>,
 }
 
@@ -315,21 +316,23 @@ pub fn rig_of(path: &Path, geometry: &Geometry, opts: &RigOptions) -> Result<Rig
     }
     // The accepted skeleton's own stages are timed inside it; the rest of the extraction
     // is the readings tried before it (and their rigs, timed apart).
-    let stages: f64 = sk.stages.timings.iter().map(|(_, v)| v).sum();
-    let timings = vec![
+    let stages = &sk.stages.timings;
+    let inside: f64 = stages.iter().map(|(_, v)| v).sum();
+    let mut timings = vec![
         ("sample the surface".to_string(), sampled),
         (
             "skeleton readings tried before this one".to_string(),
-            (extracted - rig_seconds - stages).max(0.0),
-        ),
-        (
-            format!(
-                "rig and self-check ({rigs} {})",
-                if rigs == 1 { "rig" } else { "rigs" }
-            ),
-            rig_seconds,
+            (extracted - rig_seconds - inside).max(0.0),
         ),
     ];
+    timings.extend(stages.iter().map(|(s, v)| (s.to_string(), *v)));
+    timings.push((
+        format!(
+            "rig and self-check ({rigs} {})",
+            if rigs == 1 { "rig" } else { "rigs" }
+        ),
+        rig_seconds,
+    ));
     Ok(Rigged {
         slicing_points: pts,
         skeleton: sk,

@@ -2,13 +2,13 @@
 //! channel, a rotation channel per bone node, a translation channel on the hips node, all
 //! linearly interpolated (glTF slerps rotations).
 
-use glam::{Quat, Vec3};
+use glam::Quat;
 use gltf_json as json;
 use json::accessor::{ComponentType, Type};
 use json::animation::{Interpolation, Property};
 use json::validation::Checked::Valid;
 
-use super::gltf::{accessor, number, BinBuilder};
+use super::gltf::{accessor, number, vec3_bytes, BinBuilder};
 use crate::motion::Animation;
 
 /// Adds `anim` to the document: `nodes[i]` is the node of the animation's bone `i`, and
@@ -98,13 +98,6 @@ pub(super) fn add_animation(
 fn quat_bytes(q: &[Quat]) -> Vec<u8> {
     q.iter()
         .flat_map(|q| q.to_array())
-        .flat_map(f32::to_le_bytes)
-        .collect()
-}
-
-fn vec3_bytes(v: &[Vec3]) -> Vec<u8> {
-    v.iter()
-        .flat_map(|p| p.to_array())
         .flat_map(f32::to_le_bytes)
         .collect()
 }

@@ -564,7 +564,7 @@ pub(super) fn bounds(points: &[Vec3]) -> (Vec3, Vec3) {
     )
 }
 
-fn vec3_bytes(v: &[Vec3]) -> Vec<u8> {
+pub(super) fn vec3_bytes(v: &[Vec3]) -> Vec<u8> {
     v.iter()
         .flat_map(|p| p.to_array())
         .flat_map(f32::to_le_bytes)

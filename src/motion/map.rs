@@ -535,7 +535,7 @@ fn swing(clip: &Clip, joint: usize, end: usize) -> f32 {
 /// bends the limbs elsewhere. A clip that holds both limbs still cannot tell a twist joint
 /// from a straight knee: nothing is merged.
 fn merge_twists(tree: &Tree, clip: &Clip, limbs: [Vec<Segment>; 2]) -> [Vec<Segment>; 2] {
-    let swings = limbs.clone().map(|l| {
+    let swings = [&limbs[0], &limbs[1]].map(|l| {
         l.iter()
             .map(|s| swing(clip, s.joint, s.end))
             .collect::<Vec<f32>>()

@@ -218,23 +218,8 @@ fn target_of(clip: &Clip) -> Target {
             roll_hint: Vec3::Z,
         })
         .collect();
-    let rot = crate::export::joint_world_rotations(&joints);
-    Target {
-        bones: joints
-            .iter()
-            .zip(bones)
-            .zip(rot)
-            .map(|((j, (bone, _, _)), rest)| TargetBone {
-                bone,
-                parent: j.parent,
-                head: j.head,
-                tail: j.tail,
-                rest,
-            })
-            .collect(),
-        root_parent: glam::Mat4::IDENTITY,
-        up: None,
-    }
+    let bones: Vec<Bone> = bones.iter().map(|b| b.0).collect();
+    crate::pipeline::motion_target(&joints, &bones, Vec3::Y)
 }
 
 #[test]

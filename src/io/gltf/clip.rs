@@ -9,7 +9,7 @@ use glam::{Mat4, Quat, Vec3};
 use gltf::accessor::Dimensions;
 use gltf::animation::{Interpolation, Property};
 
-use super::{component, document, layout, load_buffers, split_glb, Res};
+use super::{component, layout, open, Res};
 use crate::motion::{Clip, ClipJoint, Pose};
 
 /// The densest channel's rate, kept within these frames per second.
@@ -73,13 +73,7 @@ pub fn parse_clip(
     wanted: Option<&str>,
     name: String,
 ) -> Res<Clip> {
-    let (json, blob) = if bytes.starts_with(b"glTF") {
-        split_glb(bytes)?
-    } else {
-        (bytes, None)
-    };
-    let doc = document(json)?;
-    let buffers = load_buffers(&doc, blob, dir)?;
+    let (doc, buffers) = open(bytes, dir)?;
     let skin = doc
         .skins()
         .next()

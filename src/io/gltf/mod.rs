@@ -360,7 +360,8 @@ fn document(json: &[u8]) -> Res<gltf::Document> {
     Ok(gltf::Document::from_json_without_validation(root))
 }
 
-pub fn parse(bytes: &[u8], dir: Option<&Path>) -> Res<(Geometry, Appearance)> {
+/// A .glb's or .gltf's document and its buffers' bytes (external ones read from `dir`).
+fn open<'a>(bytes: &'a [u8], dir: Option<&Path>) -> Res<(gltf::Document, Vec<Cow<'a, [u8]>>)> {
     let (json, blob) = if bytes.starts_with(b"glTF") {
         split_glb(bytes)?
     } else {
@@ -368,6 +369,11 @@ pub fn parse(bytes: &[u8], dir: Option<&Path>) -> Res<(Geometry, Appearance)> {
     };
     let doc = document(json)?;
     let buffers = load_buffers(&doc, blob, dir)?;
+    Ok((doc, buffers))
+}
+
+pub fn parse(bytes: &[u8], dir: Option<&Path>) -> Res<(Geometry, Appearance)> {
+    let (doc, buffers) = open(bytes, dir)?;
     let mut positions: Vec<Vec3> = Vec::new();
     let mut triangles: Vec<[u32; 3]> = Vec::new();
     let mut look = look::Look::default();

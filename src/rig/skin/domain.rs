@@ -335,6 +335,16 @@ fn knn_edges(pos: &[Vec3], max_len: f32) -> Vec<(u32, u32)> {
 
 /// Neighbour lists of a graph: (start offsets, neighbours).
 pub(super) fn adjacency(n: usize, edges: &[(u32, u32, f32)]) -> (Vec<usize>, Vec<u32>) {
+    let (start, nbr, _) = weighted_adjacency(n, edges);
+    (start, nbr)
+}
+
+/// Neighbour lists of a graph with each edge's weight beside its neighbour: (start
+/// offsets, neighbours, weights). Each edge (i, j) appears in i's list, then in j's.
+pub(super) fn weighted_adjacency(
+    n: usize,
+    edges: &[(u32, u32, f32)],
+) -> (Vec<usize>, Vec<u32>, Vec<f32>) {
     let mut start = vec![0usize; n + 1];
     for &(i, j, _) in edges {
         start[i as usize + 1] += 1;
@@ -345,13 +355,16 @@ pub(super) fn adjacency(n: usize, edges: &[(u32, u32, f32)]) -> (Vec<usize>, Vec
     }
     let mut fill = start.clone();
     let mut nbr = vec![0u32; start[n]];
-    for &(i, j, _) in edges {
-        nbr[fill[i as usize]] = j;
-        fill[i as usize] += 1;
-        nbr[fill[j as usize]] = i;
-        fill[j as usize] += 1;
+    let mut weight = vec![0.0f32; start[n]];
+    for &(i, j, w) in edges {
+        for (a, b) in [(i, j), (j, i)] {
+            let slot = fill[a as usize];
+            nbr[slot] = b;
+            weight[slot] = w;
+            fill[a as usize] += 1;
+        }
     }
-    (start, nbr)
+    (start, nbr, weight)
 }
 
 /// Gives stray patches back to the part around them. A patch is a connected set of

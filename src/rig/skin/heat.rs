@@ -4,7 +4,7 @@
 
 use super::bones::Bones;
 use super::bounds;
-use super::domain::{adjacency, cluster, graph_edges, Level};
+use super::domain::{adjacency, cluster, graph_edges, weighted_adjacency, Level};
 use super::transfer::blend_at;
 use super::visibility::Near;
 use rayon::prelude::*;
@@ -136,26 +136,10 @@ struct Csr {
 
 impl Csr {
     fn from_edges(n: usize, edges: &[(u32, u32, f32)], diag: Vec<f32>) -> Csr {
-        let mut count = vec![0usize; n + 1];
-        for &(i, j, _) in edges {
-            count[i as usize + 1] += 1;
-            count[j as usize + 1] += 1;
-        }
-        for k in 0..n {
-            count[k + 1] += count[k];
-        }
-        let start = count.clone();
-        let mut fill = count;
-        let mut col = vec![0u32; start[n]];
-        let mut val = vec![0.0f32; start[n]];
+        let (start, col, mut val) = weighted_adjacency(n, edges);
+        val.iter_mut().for_each(|v| *v = -*v);
         let mut diag = diag;
         for &(i, j, w) in edges {
-            for (a, b) in [(i, j), (j, i)] {
-                let slot = fill[a as usize];
-                col[slot] = b;
-                val[slot] = -w;
-                fill[a as usize] += 1;
-            }
             diag[i as usize] += w;
             diag[j as usize] += w;
         }
