@@ -20,6 +20,8 @@ import bpy
 import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
+from render_look import skin_look, studio_look, world_vertices
+
 GLB, OUT = sys.argv[1], sys.argv[2]
 # Default times (s): left foot forward, right foot forward, right leg swinging through
 TIMES = [float(t) for t in sys.argv[3].split(",")] if len(sys.argv) > 3 else [4.5, 5.25, 6.0]
@@ -44,22 +46,11 @@ def set_time(t):
     scene.frame_set(int(f), subframe=f - int(f))
 
 
-def posed_verts():
-    """World-space vertices of the skinned body at the current frame (Blender: Z up)."""
-    ev = body.evaluated_get(bpy.context.evaluated_depsgraph_get())
-    me = ev.to_mesh()
-    co = np.empty(3 * len(me.vertices))
-    me.vertices.foreach_get("co", co)
-    ev.to_mesh_clear()
-    m = np.array(ev.matrix_world)
-    return co.reshape(-1, 3) @ m[:3, :3].T + m[:3, 3]
-
-
 # Blender's -Y is glTF +Z (the walking direction): call it "along", the picture's x
 boxes = []
 for t in TIMES:
     set_time(t)
-    co = posed_verts()
+    co = world_vertices(body)
     boxes.append((co.min(axis=0), co.max(axis=0)))
 lo = np.min([b[0] for b in boxes], axis=0)
 hi = np.max([b[1] for b in boxes], axis=0)
@@ -88,24 +79,10 @@ def to_px(along, z):
 
 
 # ---- look: the same workbench setup as tools/render_rigged.py
-body_mat = body.data.materials[0] if body.data.materials else bpy.data.materials.new("skin")
-if not body.data.materials:
-    body.data.materials.append(body_mat)
-body_mat.diffuse_color = (0.82, 0.74, 0.68, 1.0)
-body.data.shade_smooth()
+skin_look(body)
 scene.render.resolution_x, scene.render.resolution_y = W, H
 scene.render.resolution_percentage = 100
-scene.render.engine = "BLENDER_WORKBENCH"
-sh = scene.display.shading
-sh.light = "STUDIO"
-sh.color_type = "MATERIAL"
-sh.show_cavity = True
-sh.cavity_type = "WORLD"
-sh.show_object_outline = True
-sh.object_outline_color = (0.15, 0.15, 0.15)
-sh.show_specular_highlight = True
-scene.display.render_aa = "16"
-scene.view_settings.view_transform = "Standard"
+studio_look(scene)
 scene.render.film_transparent = True  # each frame on transparency, stacked onto white below
 scene.render.image_settings.file_format = "PNG"
 scene.render.image_settings.color_mode = "RGBA"

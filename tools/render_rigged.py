@@ -19,6 +19,8 @@ import addon_utils  # noqa: F401
 import bmesh
 from mathutils import Matrix, Vector
 
+from render_look import skin_look, studio_look, white_world, world_vertices
+
 MESH, OUT = sys.argv[1], sys.argv[2]
 BIN = os.environ["SLICERIG_BIN"]
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -88,20 +90,10 @@ bones_obj = bpy.data.objects.new("bones", me)
 bpy.context.scene.collection.objects.link(bones_obj)
 bones_obj.show_in_front = True
 
-body_mat = body.data.materials[0] if body.data.materials else bpy.data.materials.new("skin")
-if not body.data.materials:
-    body.data.materials.append(body_mat)
-body_mat.diffuse_color = (0.82, 0.74, 0.68, 1.0)
-body.data.shade_smooth()
+skin_look(body)
 
 # ---- camera: orthographic, front (looking along +Y), framing the body
-import numpy as np
-
-dg = bpy.context.evaluated_depsgraph_get()
-ev = body.evaluated_get(dg)
-tm = ev.to_mesh()
-co = np.array([ev.matrix_world @ v.co for v in tm.vertices])
-ev.to_mesh_clear()
+co = world_vertices(body)
 lo, hi = co.min(axis=0), co.max(axis=0)
 centre = (lo + hi) / 2
 W, H = 800, 1000
@@ -118,20 +110,8 @@ cam.rotation_euler = (math.pi / 2, 0.0, 0.0)
 cam_data.clip_end = 20.0
 scene.camera = cam
 
-scene.render.engine = "BLENDER_WORKBENCH"
-sh = scene.display.shading
-sh.light = "STUDIO"
-sh.color_type = "MATERIAL"
-sh.show_cavity = True
-sh.cavity_type = "WORLD"
-sh.show_object_outline = True
-sh.object_outline_color = (0.15, 0.15, 0.15)
-sh.show_specular_highlight = True
-scene.display.render_aa = "16"
-world = bpy.data.worlds.new("bg")
-world.color = (1.0, 1.0, 1.0)
-scene.world = world
-scene.view_settings.view_transform = "Standard"
+studio_look(scene)
+white_world(scene)
 scene.render.film_transparent = False
 scene.render.image_settings.file_format = "PNG"
 scene.render.filepath = OUT

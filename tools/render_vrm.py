@@ -16,7 +16,8 @@ import tempfile
 
 import bpy
 import bmesh
-import numpy as np
+
+from render_look import white_world, world_vertices
 from mathutils import Matrix
 
 SRC, OUT = sys.argv[1], sys.argv[2]
@@ -57,11 +58,7 @@ balls = bpy.data.objects.new("joints", me)
 bpy.context.scene.collection.objects.link(balls)
 balls.show_in_front = True
 
-dg = bpy.context.evaluated_depsgraph_get()
-ev = body.evaluated_get(dg)
-tm = ev.to_mesh()
-co = np.array([ev.matrix_world @ v.co for v in tm.vertices])
-ev.to_mesh_clear()
+co = world_vertices(body)
 lo, hi = co.min(axis=0), co.max(axis=0)
 centre = (lo + hi) / 2
 scene = bpy.context.scene
@@ -89,9 +86,7 @@ sh.color_type = "MATERIAL"
 sh.show_cavity = True
 sh.show_object_outline = True
 scene.display.render_aa = "8"
-world = bpy.data.worlds.new("bg")
-world.color = (1.0, 1.0, 1.0)
-scene.world = world
+white_world(scene)
 scene.view_settings.view_transform = "Standard"
 scene.render.image_settings.file_format = "PNG"
 scene.render.filepath = OUT
