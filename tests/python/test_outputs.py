@@ -4,13 +4,14 @@ preset, rooted at the hips, each joint's +Y along its bone."""
 from __future__ import annotations
 
 import json
-import struct
 import subprocess
 from pathlib import Path
 
 import numpy as np
 import pytest
 import trimesh
+
+from glb_file import glb_json
 
 PRESETS = {
     "vrm": {"hips": "hips", "l_upper_arm": "leftUpperArm", "l_forearm": "leftLowerArm", "l_hand": "leftHand",
@@ -30,15 +31,6 @@ def rig(binary: Path, src: Path, out: Path, *args: str) -> Path:
     assert p.returncode == 0, p.stderr
     assert "panicked" not in p.stderr
     return out
-
-
-def glb_json(path: Path) -> dict:
-    data = path.read_bytes()
-    magic, version, _ = struct.unpack_from("<4sII", data, 0)
-    assert magic == b"glTF" and version == 2
-    length, kind = struct.unpack_from("<II", data, 12)
-    assert kind == 0x4E4F534A
-    return json.loads(data[20:20 + length])
 
 
 def local_matrix(node: dict) -> np.ndarray:

@@ -9,11 +9,12 @@ from __future__ import annotations
 
 import json
 import shutil
-import struct
 import subprocess
 from pathlib import Path
 
 import pytest
+
+from glb_file import glb_json
 
 # What a VRM application needs to drive the body: the rig's bones that VRM 1.0 names.
 BONES = ["hips", "spine", "chest", "upperChest", "neck", "head"] + [
@@ -25,15 +26,6 @@ BONES = ["hips", "spine", "chest", "upperChest", "neck", "head"] + [
 
 def rig(binary: Path, src: Path, out: Path, *args: str) -> subprocess.CompletedProcess:
     return subprocess.run([str(binary), "rig", str(src), "-o", str(out), *args], capture_output=True, text=True)
-
-
-def glb_json(path: Path) -> dict:
-    data = path.read_bytes()
-    magic, version, _ = struct.unpack_from("<4sII", data, 0)
-    assert magic == b"glTF" and version == 2
-    length, kind = struct.unpack_from("<II", data, 12)
-    assert kind == 0x4E4F534A
-    return json.loads(data[20:20 + length])
 
 
 def three_vrm(project_root: Path, vrm: Path) -> dict:
