@@ -30,6 +30,43 @@ const LONG_BONE_SHARE: f32 = 0.5;
 /// it is a hand or a foot.
 const END_PIECE_SHARE: f32 = 0.8;
 
+/// The bones a leg's pieces play, in [`limb`]'s order (no shoulder; foot, toes), the left
+/// leg first.
+const LEG_ROLES: [[Option<Bone>; 5]; 2] = [
+    [
+        None,
+        Some(Bone::LeftUpperLeg),
+        Some(Bone::LeftLowerLeg),
+        Some(Bone::LeftFoot),
+        Some(Bone::LeftToes),
+    ],
+    [
+        None,
+        Some(Bone::RightUpperLeg),
+        Some(Bone::RightLowerLeg),
+        Some(Bone::RightFoot),
+        Some(Bone::RightToes),
+    ],
+];
+/// The bones an arm's pieces play (shoulder, upper arm, forearm, hand; no toes), the left
+/// arm first.
+const ARM_ROLES: [[Option<Bone>; 5]; 2] = [
+    [
+        Some(Bone::LeftShoulder),
+        Some(Bone::LeftUpperArm),
+        Some(Bone::LeftLowerArm),
+        Some(Bone::LeftHand),
+        None,
+    ],
+    [
+        Some(Bone::RightShoulder),
+        Some(Bone::RightUpperArm),
+        Some(Bone::RightLowerArm),
+        Some(Bone::RightHand),
+        None,
+    ],
+];
+
 /// Before a limb's upper bone, at most this many times its long bones' mean length (a
 /// collarbone, a hip bone).
 const MAX_BEFORE_UPPER: f32 = 1.2;
@@ -255,42 +292,12 @@ pub fn map_skeleton(clip: &Clip) -> Result<BoneMap, String> {
     let left_dir = tree.rest[legs[left_leg][0].joint] - tree.rest[legs[1 - left_leg][0].joint];
     let left_arm = left_of_pair(&tree, &arms, hands, pelvis, head, Some(left_dir))?;
     for (k, leg) in legs.iter().enumerate() {
-        let [upper, lower, foot] = if k == left_leg {
-            Bone::LEGS[0]
-        } else {
-            Bone::LEGS[1]
-        };
-        let toes = if k == left_leg {
-            Bone::LeftToes
-        } else {
-            Bone::RightToes
-        };
-        limb(
-            &tree,
-            leg,
-            [None, Some(upper), Some(lower), Some(foot), Some(toes)],
-            &mut bones,
-            &mut missing,
-        );
+        let roles = LEG_ROLES[usize::from(k != left_leg)];
+        limb(&tree, leg, roles, &mut bones, &mut missing);
     }
     for (k, arm) in arms.iter().enumerate() {
-        let [upper, lower, hand] = if k == left_arm {
-            Bone::ARMS[0]
-        } else {
-            Bone::ARMS[1]
-        };
-        let shoulder = if k == left_arm {
-            Bone::LeftShoulder
-        } else {
-            Bone::RightShoulder
-        };
-        limb(
-            &tree,
-            arm,
-            [Some(shoulder), Some(upper), Some(lower), Some(hand), None],
-            &mut bones,
-            &mut missing,
-        );
+        let roles = ARM_ROLES[usize::from(k != left_arm)];
+        limb(&tree, arm, roles, &mut bones, &mut missing);
     }
     if torso.is_empty() {
         return Err(format!(
