@@ -16,14 +16,19 @@ use glam::Vec3;
 /// MakeHuman shapes), in line with anthropometric tables. The elbow and knee move to
 /// the limb's bend where it has one, the ankle to the shin–foot corner.
 mod proportion {
-    /// Head top to skull base (the head joint).
-    pub const HEAD: f32 = 0.092;
+    /// Head top to skull base (the head joint), from the skeleton's head top: the
+    /// surface median (0.092) left the skull base 0.5 % of the height too low on the
+    /// dev bodies and 0.3 % on the artists' characters (data/rigged), along the neck.
+    pub const HEAD: f32 = 0.088;
     /// Head top to the base of the neck.
     pub const NECK: f32 = 0.154;
-    /// Fingertip to wrist.
-    pub const HAND: f32 = 0.111;
-    /// Wrist to elbow, elbow to shoulder.
-    pub const FOREARM: f32 = 0.143;
+    /// Fingertip to wrist, and wrist to elbow. The surface medians (0.111, 0.143) put
+    /// the wrist past the true one, towards the fingers, by 0.6 % of the height on the
+    /// dev bodies and 0.8 % on the artists' characters (measured along the forearm):
+    /// the wrist moves up the arm, and the elbow, 0.254 from the fingertip, stays.
+    pub const HAND: f32 = 0.117;
+    pub const FOREARM: f32 = 0.137;
+    /// Elbow to shoulder.
     pub const UPPER_ARM: f32 = 0.145;
     /// Toe tip to ankle.
     pub const FOOT: f32 = 0.115;
@@ -36,6 +41,9 @@ mod proportion {
     /// The shoulder joint beside and below the base of the neck.
     pub const SHOULDER_OUT: f32 = 0.107;
     pub const SHOULDER_DOWN: f32 = 0.050;
+    /// How far the skull base (the head joint) lies in front of the cervical line
+    /// the neck follows.
+    pub const SKULL_BASE_FORWARD: f32 = 0.004;
 }
 
 /// Leg chain length (pelvis junction to toe tip, along the skeleton) over standing
@@ -123,7 +131,11 @@ pub fn build_rig(sk: &CurveSkeleton, up: Vec3, front: Vec3, height: f32) -> Rig 
     let head_top = head_down.at(0.0);
     // By straight distance from the top, not arc length: the line through the neck
     // wiggles where the shoulders join.
-    let head = head_down.at_distance_from_start(p::HEAD * f.h);
+    let head = skull_base(
+        head_down.at_distance_from_start(p::HEAD * f.h),
+        head_top,
+        &f,
+    );
     let neck = head_down.at_distance_from_start(p::NECK * f.h);
 
     let arm = |i: usize| read_limb(&from_tip(sk, &sk.arms[i], sk.tips[1 + i]), &ARM, f.h);
@@ -185,6 +197,17 @@ fn from_tip(sk: &CurveSkeleton, c: &Chain, tip: Vec3) -> Polyline {
     pts.push(tip);
     pts.reverse();
     Polyline::new(pts)
+}
+
+/// The skull base from its point on the neck line: moved forward, square to the line
+/// from it to the head top (a bowed or raised head carries its own front). The
+/// atlanto-occipital joint sits in front of the cervical spine's line, which the neck
+/// follows behind the throat; both truth sets put it there (the MakeHuman skeleton
+/// 0.3 % and three other artists 0.4 % of the height in front of the line).
+fn skull_base(on_line: Vec3, head_top: Vec3, f: &Frame) -> Vec3 {
+    let axis = (head_top - on_line).normalize_or_zero();
+    let front = (f.front - axis * f.front.dot(axis)).normalize_or_zero();
+    on_line + front * proportion::SKULL_BASE_FORWARD * f.h
 }
 
 /// The head chain from the head top continued down the torso, so the neck can lie
