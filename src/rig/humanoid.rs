@@ -44,6 +44,8 @@ mod proportion {
     /// How far the skull base (the head joint) lies in front of the cervical line
     /// the neck follows.
     pub const SKULL_BASE_FORWARD: f32 = 0.004;
+    /// How far the ankle joint lies medial of the shin's line.
+    pub const ANKLE_IN: f32 = 0.003;
 }
 
 /// Leg chain length (pelvis junction to toe tip, along the skeleton) over standing
@@ -147,6 +149,9 @@ pub fn build_rig(sk: &CurveSkeleton, up: Vec3, front: Vec3, height: f32) -> Rig 
     // (`refine::settle_neck`).
     let back = -f.front * p::SPINE_BACK * f.h;
     place_hips(&mut lgl, &mut lgr, &torso, f, back, neck);
+    // The ankle joint lies medial of the shin's soft centre line.
+    lgl.end -= f.left * p::ANKLE_IN * f.h;
+    lgr.end += f.left * p::ANKLE_IN * f.h;
 
     let mut joints: Vec<Joint> = Vec::new();
     let chest = put_spine(&mut joints, &torso, (lgl.root + lgr.root) * 0.5, neck, back);
