@@ -2,7 +2,7 @@
 //! Figures go in the README; nothing here asserts a time.
 
 use glam::Vec3;
-use slicerig::pipeline::{self, OutFrame, RigOptions};
+use slicerig::pipeline::{self, OutFrame, RigOptions, SurfaceMode};
 use slicerig::skeleton::{extract, SkeletonParams};
 use std::path::Path;
 use std::time::Instant;
@@ -132,6 +132,7 @@ fn main() {
         up: None,
         front: None,
         allow_doubtful: false,
+        surface: SurfaceMode::Points,
     };
     let (t, _) = best_of(5, || {
         pipeline::rig_file(&root.join("samples/mesh.obj"), &opts).expect("rig")

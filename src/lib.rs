@@ -17,3 +17,4 @@ pub mod motion;
 pub mod pipeline;
 pub mod rig;
 pub mod skeleton;
+pub mod surface;

@@ -269,7 +269,14 @@ impl<'a> RigJob<'a> {
         let mut facts = vec![count(out.rig.joints.len(), "joint", "joints")];
         if self.format != FormatArg::Bvh {
             let n = out.geometry.positions.len();
-            facts.push(count(n, "vertex", "vertices"));
+            facts.push(match out.surface_from {
+                Some(points) => format!(
+                    "{} (a closed surface over {})",
+                    count(n, "vertex", "vertices"),
+                    count(points, "point", "points")
+                ),
+                None => count(n, "vertex", "vertices"),
+            });
         }
         if let Some(m) = &self.motion {
             let frames = count(m.clip.frames.len(), "frame", "frames");

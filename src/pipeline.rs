@@ -11,6 +11,7 @@ use crate::rig::{self, Bone, Naming, Rig};
 use crate::skeleton::normalize::{self, BodyFrame};
 use crate::skeleton::seams::{self, Seam, SurfaceGraph};
 use crate::skeleton::{self, SkeletonParams, SkeletonResult};
+use crate::surface;
 use glam::{Mat3, Mat4, Vec3};
 use std::path::Path;
 use std::time::Instant;
@@ -139,6 +140,19 @@ pub struct RigOptions {
     /// Write a rig that fails its self-check (the failed checks go into its extras)
     /// instead of refusing the scan.
     pub allow_doubtful: bool,
+    /// What a point cloud's output is skinned on: a closed mesh built from it, or its
+    /// own points. Mesh inputs keep their own vertices either way.
+    pub surface: SurfaceMode,
+}
+
+/// The skinned surface of a point cloud's output.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum SurfaceMode {
+    /// A closed mesh reconstructed from the cloud ([`crate::surface`]).
+    #[default]
+    Mesh,
+    /// The cloud's own points.
+    Points,
 }
 
 pub struct RigOutput {
@@ -152,6 +166,9 @@ pub struct RigOutput {
     /// The self-check of the rig (every check, passed or not).
     pub check: RigCheck,
     pub weights: skin::Weights,
+    /// When the geometry is a surface built from a point cloud: how many points it was
+    /// built over.
+    pub surface_from: Option<usize>,
     /// Wall times of the steps, in order: read, sample, the readings tried first, the
     /// kept skeleton's stages, the rigs and their self-checks, the weights.
     pub timings: Vec<(String, f64)>,
@@ -349,10 +366,38 @@ pub fn rig_file(path: &Path, opts: &RigOptions) -> Result<RigOutput> {
     let (geometry, appearance) = io::load_scan(path)?;
     let read = t.elapsed().as_secs_f64();
     let r = rig_of(path, &geometry, opts)?;
-    let t = Instant::now();
-    let weights = skin::skin_weights(&geometry, &r.rig);
     let mut timings = vec![("read".to_string(), read)];
     timings.extend(r.timings);
+    let mut surface_from = None;
+    let (geometry, appearance) = if !geometry.is_mesh() && opts.surface == SurfaceMode::Mesh {
+        let t = Instant::now();
+        let built = surface::reconstruct(
+            &geometry.positions,
+            appearance.colors.as_deref(),
+            &r.skeleton.stages,
+        );
+        timings.push((
+            "surface from the points".to_string(),
+            t.elapsed().as_secs_f64(),
+        ));
+        match built {
+            Some(s) => {
+                surface_from = Some(geometry.positions.len());
+                (
+                    s.geometry,
+                    Appearance {
+                        colors: s.colors,
+                        ..appearance
+                    },
+                )
+            }
+            None => (geometry, appearance),
+        }
+    } else {
+        (geometry, appearance)
+    };
+    let t = Instant::now();
+    let weights = skin::skin_weights(&geometry, &r.rig);
     timings.push(("skin weights".to_string(), t.elapsed().as_secs_f64()));
     Ok(RigOutput {
         timings,
@@ -363,6 +408,7 @@ pub fn rig_file(path: &Path, opts: &RigOptions) -> Result<RigOutput> {
         rig: r.rig,
         check: r.check,
         weights,
+        surface_from,
     })
 }
 

@@ -18,12 +18,17 @@ fn tmpdir(name: &str) -> PathBuf {
 
 /// Runs `slicerig rig INPUT -o OUT --frame input`; returns stderr, panicking on failure.
 fn rig(input: &Path, out: &Path) -> String {
+    rig_with(input, out, &[])
+}
+
+fn rig_with(input: &Path, out: &Path, extra: &[&str]) -> String {
     let o = Command::new(env!("CARGO_BIN_EXE_slicerig"))
         .arg("rig")
         .arg(input)
         .arg("-o")
         .arg(out)
         .args(["--frame", "input", "--force"])
+        .args(extra)
         .output()
         .expect("run");
     let err = String::from_utf8_lossy(&o.stderr).to_string();
@@ -100,9 +105,12 @@ impl Read {
         r.read_colors(0).expect("COLOR_0").into_rgba_f32().collect()
     }
     fn count(&self) -> usize {
+        self.positions().len()
+    }
+    fn positions(&self) -> Vec<[f32; 3]> {
         let p = self.primitive();
         let r = p.reader(|b| Some(&self.buffers[b.index()]));
-        r.read_positions().expect("positions").count()
+        r.read_positions().expect("positions").collect()
     }
 }
 
@@ -154,7 +162,20 @@ fn a_coloured_ply_gives_color_0() {
     rig(&out, &again);
     assert_colours(&Read::open(&again), v.len());
 
-    // The sample scan as a coloured point cloud: a POINTS primitive with the colours.
+    // The sample scan as a coloured point cloud, kept as points: a POINTS primitive
+    // with the colours.
+    let input = coloured_sample_cloud(&d, colour_of);
+    let out = d.join("cloud.glb");
+    rig_with(&input, &out, &["--surface", "points"]);
+    let read = Read::open(&out);
+    assert_eq!(read.primitive().mode(), gltf::mesh::Mode::Points);
+    assert_colours(&read, read.count());
+    assert_eq!(read.count(), 115_138);
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+/// The sample scan written as a PLY cloud with `colour(i)` for point i, in `d`.
+fn coloured_sample_cloud(d: &Path, colour: impl Fn(usize) -> [u8; 3]) -> std::path::PathBuf {
     let scan = std::fs::read(samples().join("scan.ply")).expect("sample scan");
     let end = b"end_header\n";
     let body = scan
@@ -172,15 +193,51 @@ fn a_coloured_ply_gives_color_0() {
     .into_bytes();
     for (i, p) in points.iter().enumerate() {
         cloud.extend_from_slice(p);
-        cloud.extend(colour_of(i));
+        cloud.extend(colour(i));
     }
     let input = d.join("cloud.ply");
     std::fs::write(&input, cloud).expect("write");
-    let out = d.join("cloud.glb");
+    input
+}
+
+/// #16: a coloured cloud's surface carries the colours over: each vertex takes its
+/// nearest points' colour. The cloud is coloured by height (red from 0 at the feet to
+/// 255 at the head), so every vertex's red must match its own height.
+#[test]
+fn a_coloured_cloud_gives_a_coloured_surface() {
+    let d = tmpdir("surface");
+    let scan = std::fs::read(samples().join("scan.ply")).expect("sample scan");
+    let end = b"end_header\n";
+    let body = scan
+        .windows(end.len())
+        .position(|w| w == end)
+        .expect("header")
+        + end.len();
+    let heights: Vec<f32> = scan[body..]
+        .chunks_exact(12)
+        .map(|p| f32::from_le_bytes([p[4], p[5], p[6], p[7]]))
+        .collect();
+    let (lo, hi) = heights
+        .iter()
+        .fold((f32::MAX, f32::MIN), |(a, b), &y| (a.min(y), b.max(y)));
+    let level = |y: f32| ((y - lo) / (hi - lo)).clamp(0.0, 1.0);
+    let input = coloured_sample_cloud(&d, |i| [(level(heights[i]) * 255.0) as u8, 128, 0]);
+    let out = d.join("surface.glb");
     rig(&input, &out);
     let read = Read::open(&out);
-    assert_eq!(read.primitive().mode(), gltf::mesh::Mode::Points);
-    assert_colours(&read, points.len());
+    assert_eq!(read.primitive().mode(), gltf::mesh::Mode::Triangles);
+    let (pos, col) = (read.positions(), read.colours());
+    assert_eq!(col.len(), pos.len());
+    let off = pos
+        .iter()
+        .zip(&col)
+        .filter(|(p, c)| (c[0] - srgb(level(p[1]))).abs() > 0.08)
+        .count();
+    assert!(
+        off * 100 <= pos.len(),
+        "{off} of {} vertices off their height's colour",
+        pos.len()
+    );
     let _ = std::fs::remove_dir_all(&d);
 }
 

@@ -7,7 +7,7 @@
 use glam::{EulerRot, Quat, Vec3};
 use proptest::prelude::*;
 use proptest::strategy::ValueTree;
-use slicerig::pipeline::{self, OutFrame, RigOptions};
+use slicerig::pipeline::{self, OutFrame, RigOptions, SurfaceMode};
 use slicerig::rig::Bone;
 use slicerig::skeleton::{self, SkeletonParams};
 use std::path::PathBuf;
@@ -368,6 +368,7 @@ fn check(pts: &[Vec3], tag: &str) -> Result<bool, TestCaseError> {
         up: None,
         front: None,
         allow_doubtful: false,
+        surface: SurfaceMode::Points,
     };
     let rigged = pipeline::rig_file(&path, &opts);
     let _ = std::fs::remove_file(&path);
@@ -462,6 +463,7 @@ fn rigged_right(h: &Human, place: &Placement, tag: &str) -> Result<bool, TestCas
         up: None,
         front: None,
         allow_doubtful: false,
+        surface: SurfaceMode::Points,
     };
     let rigged = pipeline::rig_of(&path, &slicerig::io::load(&path).expect("load"), &opts);
     let _ = std::fs::remove_file(&path);

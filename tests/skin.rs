@@ -3,7 +3,7 @@
 mod common;
 use common::*;
 use glam::{Mat4, Quat, Vec3};
-use slicerig::pipeline::{rig_file, OutFrame, RigOptions};
+use slicerig::pipeline::{rig_file, OutFrame, RigOptions, SurfaceMode};
 use slicerig::rig::Bone;
 
 fn options() -> RigOptions {
@@ -14,6 +14,7 @@ fn options() -> RigOptions {
         up: None,
         front: None,
         allow_doubtful: false,
+        surface: SurfaceMode::Points,
     }
 }
 

@@ -4,7 +4,7 @@
 use clap::{Args, ValueEnum};
 use glam::Vec3;
 use slicerig::error::{Error, Result};
-use slicerig::pipeline::{OutFrame, RigOptions};
+use slicerig::pipeline::{OutFrame, RigOptions, SurfaceMode};
 use slicerig::rig::Naming;
 use slicerig::skeleton::SkeletonParams;
 use std::path::{Path, PathBuf};
@@ -29,6 +29,17 @@ pub struct RigArgs {
     /// extras, the skeleton JSON and the batch report (status "doubtful").
     #[arg(long)]
     allow_doubtful: bool,
+    /// A point cloud's output: mesh (a closed surface built from the points, skinned like
+    /// a mesh input) or points (the cloud itself, skinned). Mesh inputs keep their own
+    /// vertices.
+    #[arg(long, value_enum, default_value_t = SurfaceArg::Mesh)]
+    surface: SurfaceArg,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum SurfaceArg {
+    Mesh,
+    Points,
 }
 
 #[derive(Args)]
@@ -121,6 +132,10 @@ impl RigArgs {
             up,
             front,
             allow_doubtful: self.allow_doubtful,
+            surface: match self.surface {
+                SurfaceArg::Mesh => SurfaceMode::Mesh,
+                SurfaceArg::Points => SurfaceMode::Points,
+            },
         })
     }
 }

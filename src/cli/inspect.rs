@@ -21,6 +21,7 @@ pub fn inspect_cmd(input: &Path, json: bool, params: &ParamArgs) -> Result<()> {
         up: None,
         front: None,
         allow_doubtful: true,
+        surface: pipeline::SurfaceMode::Points,
     };
     let found = pipeline::rig_of(input, &g, &opts);
     if json {

@@ -34,7 +34,12 @@ fn a_successful_run_prints_one_summary_line_unless_quiet() {
     let line = err.trim();
     assert!(line.starts_with("slicerig: wrote "), "{line}");
     assert!(line.contains("out.glb — "), "{line}");
-    for needle in [" joints, ", "115,138 vertices", "0 warnings", " s"] {
+    for needle in [
+        " joints, ",
+        "vertices (a closed surface over 115,138 points)",
+        "0 warnings",
+        " s",
+    ] {
         assert!(line.contains(needle), "{needle}: {line}");
     }
     // The BVH has no vertices; the skeleton JSON is named too.

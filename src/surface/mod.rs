@@ -1,0 +1,175 @@
+//! A closed surface for a point cloud — so that a scanned cloud comes out as a skinned
+//! mesh every engine loads (issue #16).
+//!
+//! The skeleton's solid already says which cells of the grid are the body: its
+//! boundary, by marching tetrahedra ([`tets`]), is a closed, consistently wound mesh.
+//! Each vertex starts on its lattice edge where the distances to the nearest points
+//! either side cross, is smoothed (Taubin's λ|μ passes, which keep the volume), pulled
+//! to the mean of the points around it and smoothed again. Where the skeleton's reading
+//! cut touching limbs apart, its solid is cut, and so is the surface.
+
+pub mod tets;
+
+use crate::geometry::Geometry;
+use crate::skeleton::Stages;
+use glam::Vec3;
+use kiddo::{ImmutableKdTree, SquaredEuclidean};
+use rayon::prelude::*;
+
+/// The reconstructed body: a closed mesh in the input's frame, and its vertex colours
+/// when the points had colours.
+#[derive(Clone, Debug, Default)]
+pub struct Surface {
+    pub geometry: Geometry,
+    pub colors: Option<Vec<[f32; 4]>>,
+}
+
+/// A vertex is pulled to the mean of the points within this many cells of it.
+const PULL_RADIUS: f32 = 1.5;
+
+/// Points whose colours a vertex takes.
+const NEAREST: std::num::NonZeroUsize = match std::num::NonZeroUsize::new(8) {
+    Some(n) => n,
+    None => unreachable!(),
+};
+
+/// The closed surface of the body whose skeleton stages are `stages`, fitted to
+/// `points` (input frame) and coloured from `colors` (one per point), if given.
+/// `None` when the solid has no boundary to follow.
+pub fn reconstruct(
+    points: &[Vec3],
+    colors: Option<&[[f32; 4]]>,
+    stages: &Stages,
+) -> Option<Surface> {
+    let grid = &stages.grid;
+    // The body as the skeleton saw it: its depth is of the whole body (before a peel)
+    // and follows any contact cut.
+    let inside: Vec<bool> = stages.depth.iter().map(|&d| d > 0.0).collect();
+    let iso = tets::iso_surface(grid, &inside);
+    if iso.triangles.is_empty() || points.is_empty() {
+        return None;
+    }
+    let local = stages.frame.points_to_local(points);
+    let coords: Vec<[f32; 3]> = local.iter().map(|p| p.to_array()).collect();
+    let tree: ImmutableKdTree<f32, 3> = ImmutableKdTree::new_from_slice(&coords);
+    let nearest = |p: Vec3| {
+        tree.nearest_one::<SquaredEuclidean>(&p.to_array())
+            .distance
+            .sqrt()
+    };
+    // Each vertex where the distances to the points from its edge's two ends cross.
+    let mut distance = vec![f32::NAN; grid.len()];
+    let mut at = |i: usize| {
+        if distance[i].is_nan() {
+            distance[i] = nearest(grid.centre(grid.cell(i)));
+        }
+        distance[i]
+    };
+    let mut positions: Vec<Vec3> = iso
+        .crossings
+        .iter()
+        .map(|c| {
+            let (a, b) = (
+                grid.centre(grid.cell(c.inside)),
+                grid.centre(grid.cell(c.outside)),
+            );
+            let (da, db) = (at(c.inside), at(c.outside));
+            let t = (da / (da + db).max(f32::MIN_POSITIVE)).clamp(0.05, 0.95);
+            a.lerp(b, t)
+        })
+        .collect();
+    let rings = neighbours(positions.len(), &iso.triangles);
+    taubin(&mut positions, &rings, 3);
+    // Pulled to the mean of the points around it (a vertex over a hole, with fewer
+    // than three, keeps its place).
+    let r2 = (PULL_RADIUS * grid.size).powi(2);
+    positions.par_iter_mut().for_each(|p| {
+        let near = tree.within_unsorted::<SquaredEuclidean>(&p.to_array(), r2);
+        if near.len() >= 3 {
+            *p = near.iter().map(|n| local[n.item as usize]).sum::<Vec3>() / near.len() as f32;
+        }
+    });
+    taubin(&mut positions, &rings, 2);
+    let colors = colors.map(|c| vertex_colors(&positions, &tree, c));
+    let positions = positions
+        .iter()
+        .map(|&p| stages.frame.to_input(p))
+        .collect();
+    Some(Surface {
+        geometry: Geometry {
+            positions,
+            triangles: iso.triangles,
+        },
+        colors,
+    })
+}
+
+/// Each vertex's colour: the mean of its nearest points' colours, weighted by
+/// inverse distance.
+fn vertex_colors(
+    positions: &[Vec3],
+    tree: &ImmutableKdTree<f32, 3>,
+    colors: &[[f32; 4]],
+) -> Vec<[f32; 4]> {
+    positions
+        .par_iter()
+        .map(|p| {
+            let mut sum = [0.0f32; 4];
+            let mut total = 0.0f32;
+            for n in tree.nearest_n::<SquaredEuclidean>(&p.to_array(), NEAREST) {
+                let Some(c) = colors.get(n.item as usize) else {
+                    continue;
+                };
+                let w = 1.0 / (n.distance.sqrt() + 1e-6);
+                for k in 0..4 {
+                    sum[k] += w * c[k];
+                }
+                total += w;
+            }
+            if total > 0.0 {
+                sum.map(|s| s / total)
+            } else {
+                [1.0; 4]
+            }
+        })
+        .collect()
+}
+
+/// Each vertex's neighbours along the triangles' edges.
+fn neighbours(n: usize, triangles: &[[u32; 3]]) -> Vec<Vec<u32>> {
+    let mut rings: Vec<Vec<u32>> = vec![Vec::new(); n];
+    for t in triangles {
+        for k in 0..3 {
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            rings[a as usize].push(b);
+            rings[b as usize].push(a);
+        }
+    }
+    for r in rings.iter_mut() {
+        r.sort_unstable();
+        r.dedup();
+    }
+    rings
+}
+
+/// `rounds` of Taubin smoothing: a shrinking step towards the neighbours' mean (λ) and
+/// an inflating one away from it (μ), so the surface loses its lattice steps but not
+/// its volume.
+fn taubin(positions: &mut [Vec3], rings: &[Vec<u32>], rounds: usize) {
+    const LAMBDA: f32 = 0.5;
+    const MU: f32 = -0.53;
+    let mut next = positions.to_vec();
+    for _ in 0..rounds {
+        for step in [LAMBDA, MU] {
+            for (i, ring) in rings.iter().enumerate() {
+                if ring.is_empty() {
+                    continue;
+                }
+                let mean =
+                    ring.iter().map(|&j| positions[j as usize]).sum::<Vec3>() / ring.len() as f32;
+                next[i] = positions[i] + step * (mean - positions[i]);
+            }
+            positions.copy_from_slice(&next);
+        }
+    }
+}
