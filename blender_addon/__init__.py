@@ -290,7 +290,10 @@ class SLICERIG_OT_auto_rig(bpy.types.Operator, RigOptions):
             ply_path = os.path.join(tmp, f"{stem}.ply")
             build.write_ply(ply_path, positions, triangles)
             try:
-                skinned, joints = _run_rig(context, ply_path, tmp, stem, self.rig_args(), progress, "input")
+                # The object's own vertices get the vertex groups, matched by index: a
+                # point cloud object stays points (no surface is built over it).
+                args = [*self.rig_args(), "--surface", "points"]
+                skinned, joints = _run_rig(context, ply_path, tmp, stem, args, progress, "input")
             except SlicerigError as exc:
                 raise SlicerigError(str(exc).replace(ply_path, f"object '{obj.name}'")) from None
             if len(skinned.positions) != len(positions):

@@ -193,7 +193,10 @@ impl<'a> RigJob<'a> {
         if let Some(sj) = skeleton_json {
             batch::check_output(input, sj, common.force)?;
         }
-        let opts = rig.options(common.params.params(), input)?;
+        let mut opts = rig.options(common.params.params(), input)?;
+        if format != FormatArg::Glb && rig.surface_auto() {
+            opts.surface = pipeline::SurfaceMode::Points;
+        }
         let motion = match motion {
             Some(path) if format != FormatArg::Glb => {
                 return Err(Error::bad_input(

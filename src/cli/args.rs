@@ -30,14 +30,16 @@ pub struct RigArgs {
     #[arg(long)]
     allow_doubtful: bool,
     /// A point cloud's output: mesh (a closed surface built from the points, skinned like
-    /// a mesh input) or points (the cloud itself, skinned). Mesh inputs keep their own
-    /// vertices.
-    #[arg(long, value_enum, default_value_t = SurfaceArg::Mesh)]
+    /// a mesh input), points (the cloud itself, skinned), or auto: mesh for a .glb, points
+    /// for a .vrm (turning its arms into the T-pose would stretch the surface where it
+    /// spans an armpit) and a .bvh (no surface). Mesh inputs keep their own vertices.
+    #[arg(long, value_enum, default_value_t = SurfaceArg::Auto)]
     surface: SurfaceArg,
 }
 
-#[derive(Clone, Copy, ValueEnum)]
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
 enum SurfaceArg {
+    Auto,
     Mesh,
     Points,
 }
@@ -89,6 +91,11 @@ impl ParamArgs {
 const MAX_UP_FRONT_COS: f32 = 0.5;
 
 impl RigArgs {
+    /// Whether `--surface` was left to the output's format.
+    pub fn surface_auto(&self) -> bool {
+        self.surface == SurfaceArg::Auto
+    }
+
     /// Whether `--frame input` was asked for (a .vrm refuses it).
     pub fn input_frame(&self) -> bool {
         matches!(self.frame, FrameArg::Input)
@@ -133,7 +140,7 @@ impl RigArgs {
             front,
             allow_doubtful: self.allow_doubtful,
             surface: match self.surface {
-                SurfaceArg::Mesh => SurfaceMode::Mesh,
+                SurfaceArg::Auto | SurfaceArg::Mesh => SurfaceMode::Mesh,
                 SurfaceArg::Points => SurfaceMode::Points,
             },
         })

@@ -92,7 +92,11 @@ def test_trimesh_loads_the_skinned_mesh(sample_rigs):
             assert len(g.vertices) == 13380
             assert len(g.faces) == 26756
         else:
-            assert len(g.vertices) == 115138
+            # A cloud comes out as a closed surface over its points (#16).
+            assert isinstance(g, trimesh.Trimesh)
+            assert 0 < len(g.vertices) < 115138
+            g.merge_vertices()
+            assert g.is_watertight and g.is_winding_consistent and g.is_volume
         if frame == "gltf":
             lo, hi = scene.bounds
             height = hi[1] - lo[1]
