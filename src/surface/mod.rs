@@ -11,6 +11,7 @@
 pub mod tets;
 
 use crate::geometry::Geometry;
+use crate::skeleton::voxel::Grid;
 use crate::skeleton::Stages;
 use glam::Vec3;
 use kiddo::{ImmutableKdTree, SquaredEuclidean};
@@ -24,7 +25,15 @@ pub struct Surface {
     pub colors: Option<Vec<[f32; 4]>>,
 }
 
-/// A vertex is pulled to the mean of the points within this many cells of it.
+/// The lattice the surface is drawn on, in the skeleton grid's cells: about 46,000
+/// triangles for a standing adult at the default grid. One cell gives twice that and
+/// no closer fit once the vertices are pulled to the points; two cells close thin
+/// parts (fingers) so that vertices from either side are pulled onto the same points,
+/// and 14 of the 24 dev scans were no longer manifold.
+const LATTICE: f32 = 1.5;
+
+/// A vertex is pulled to the mean of the points within this many of the skeleton
+/// grid's cells of it.
 const PULL_RADIUS: f32 = 1.5;
 
 /// Points whose colours a vertex takes.
@@ -41,10 +50,12 @@ pub fn reconstruct(
     colors: Option<&[[f32; 4]]>,
     stages: &Stages,
 ) -> Option<Surface> {
-    let grid = &stages.grid;
     // The body as the skeleton saw it: its depth is of the whole body (before a peel)
     // and follows any contact cut.
-    let inside: Vec<bool> = stages.depth.iter().map(|&d| d > 0.0).collect();
+    let solid: Vec<bool> = stages.depth.iter().map(|&d| d > 0.0).collect();
+    let cell = stages.grid.size;
+    let (lattice, inside) = coarser(&stages.grid, &solid, LATTICE);
+    let grid = &lattice;
     let iso = tets::iso_surface(grid, &inside);
     if iso.triangles.is_empty() || points.is_empty() {
         return None;
@@ -82,7 +93,7 @@ pub fn reconstruct(
     taubin(&mut positions, &rings, 3);
     // Pulled to the mean of the points around it (a vertex over a hole, with fewer
     // than three, keeps its place).
-    let r2 = (PULL_RADIUS * grid.size).powi(2);
+    let r2 = (PULL_RADIUS * cell).powi(2);
     positions.par_iter_mut().for_each(|p| {
         let near = tree.within_unsorted::<SquaredEuclidean>(&p.to_array(), r2);
         if near.len() >= 3 {
@@ -102,6 +113,25 @@ pub fn reconstruct(
         },
         colors,
     })
+}
+
+/// A lattice `factor` times coarser than `grid` over the same box, each node inside
+/// when the cell of `solid` it falls in is.
+fn coarser(grid: &Grid, solid: &[bool], factor: f32) -> (Grid, Vec<bool>) {
+    let size = grid.size * factor;
+    let dims = (grid.dims.as_vec3() / factor).ceil().as_ivec3() + glam::IVec3::ONE;
+    let lattice = Grid {
+        origin: grid.origin,
+        size,
+        dims,
+    };
+    let inside = (0..lattice.len())
+        .map(|i| {
+            grid.cell_of(lattice.centre(lattice.cell(i)))
+                .is_some_and(|c| solid[grid.index(c)])
+        })
+        .collect();
+    (lattice, inside)
 }
 
 /// Each vertex's colour: the mean of its nearest points' colours, weighted by
