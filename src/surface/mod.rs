@@ -203,3 +203,62 @@ fn taubin(positions: &mut [Vec3], rings: &[Vec<u32>], rounds: usize) {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::IVec3;
+
+    #[test]
+    fn taubin_smooths_a_lattice_ball_without_shrinking_it() {
+        let grid = Grid {
+            origin: Vec3::ZERO,
+            size: 1.0,
+            dims: IVec3::splat(24),
+        };
+        let c = Vec3::splat(12.0);
+        let inside: Vec<bool> = (0..grid.len())
+            .map(|i| (grid.centre(grid.cell(i)) - c).length() <= 8.0)
+            .collect();
+        let iso = tets::iso_surface(&grid, &inside);
+        let mut p: Vec<Vec3> = iso
+            .crossings
+            .iter()
+            .map(|x| {
+                grid.centre(grid.cell(x.inside))
+                    .lerp(grid.centre(grid.cell(x.outside)), 0.5)
+            })
+            .collect();
+        let spread = |p: &[Vec3]| {
+            let r: Vec<f32> = p.iter().map(|q| (*q - c).length()).collect();
+            let mean = r.iter().sum::<f32>() / r.len() as f32;
+            let var = r.iter().map(|x| (x - mean).powi(2)).sum::<f32>() / r.len() as f32;
+            (mean, var.sqrt())
+        };
+        let (r0, s0) = spread(&p);
+        let rings = neighbours(p.len(), &iso.triangles);
+        taubin(&mut p, &rings, 3);
+        let (r1, s1) = spread(&p);
+        assert!(s1 < 0.9 * s0, "lattice steps smoothed: {s0} -> {s1}");
+        assert!((r1 - r0).abs() < 0.03 * r0, "radius kept: {r0} -> {r1}");
+    }
+
+    #[test]
+    fn a_coarser_lattice_keeps_the_solid_where_it_is() {
+        let grid = Grid {
+            origin: Vec3::ZERO,
+            size: 1.0,
+            dims: IVec3::splat(30),
+        };
+        let solid: Vec<bool> = (0..grid.len()).map(|i| grid.cell(i).x < 15).collect();
+        let (lattice, inside) = coarser(&grid, &solid, 1.5);
+        assert_eq!(lattice.size, 1.5);
+        for (i, &v) in inside.iter().enumerate() {
+            let at = lattice.centre(lattice.cell(i));
+            match grid.cell_of(at) {
+                Some(_) => assert_eq!(v, at.x < 15.0, "node at {at}"),
+                None => assert!(!v, "node at {at}, off the grid"),
+            }
+        }
+    }
+}
