@@ -450,6 +450,12 @@ pub fn write_debug(dir: &Path, out: &pipeline::RigOutput, opts: &RigOptions) -> 
         .and_then(|_| {
             crate::debug::write_profiles(dir, &out.skeleton.skeleton, &out.rig, &opts.naming)
         })
+        .and_then(|_| match out.surface_from {
+            Some(_) => {
+                crate::debug::write_surface(dir, &out.slicing_points, &out.geometry, &out.rig)
+            }
+            None => Ok(()),
+        })
         .map_err(|e| Error::output(dir, e.to_string()))
 }
 

@@ -27,5 +27,7 @@ pub use palette::{bone_colour, palette, part_colour, Side, LEFT, RIGHT};
 pub use profiles::write_profiles;
 pub use raster::{Canvas, Rgb, WHITE};
 pub use scene::{Scene, LINE_WIDTH, POINT_ALPHA};
-pub use stages::{write_failed_stages, write_rig, write_skeleton_stages, write_stages};
+pub use stages::{
+    write_failed_stages, write_rig, write_skeleton_stages, write_stages, write_surface,
+};
 pub use views::{render_canvas, render_views, Layout, View, PICTURE_SIZE};

@@ -257,3 +257,43 @@ pub fn write_rig(
     }
     render_views(&dir.join("05_rig.png"), &s, rig.up, rig.front, PICTURE_SIZE)
 }
+
+/// 07_surface.png: the closed surface built over a point cloud (issue #16), its edges
+/// drawn over the points, so where it spans a gap the scan never saw shows.
+pub fn write_surface(
+    dir: &Path,
+    points: &[Vec3],
+    surface: &crate::geometry::Geometry,
+    rig: &crate::rig::Rig,
+) -> std::io::Result<()> {
+    std::fs::create_dir_all(dir)?;
+    let mut s = Scene {
+        title: format!(
+            "surface: {} triangles over {} points",
+            surface.triangles.len(),
+            points.len()
+        ),
+        ..Default::default()
+    };
+    s.points = preview(points)
+        .into_iter()
+        .map(|p| (p, [150, 150, 150]))
+        .collect();
+    const EDGE: Rgb = [40, 90, 200];
+    // A third of the triangles' edges: enough to see the surface, and the points
+    // between them.
+    for t in surface.triangles.iter().step_by(3) {
+        for k in 0..3 {
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            let p = |i: u32| surface.positions[i as usize];
+            s.lines.push((p(a), p(b), EDGE));
+        }
+    }
+    render_views(
+        &dir.join("07_surface.png"),
+        &s,
+        rig.up,
+        rig.front,
+        PICTURE_SIZE,
+    )
+}

@@ -94,12 +94,18 @@ pub fn reconstruct(
     // Pulled to the mean of the points around it (a vertex over a hole, with fewer
     // than three, keeps its place).
     let r2 = (PULL_RADIUS * cell).powi(2);
-    positions.par_iter_mut().for_each(|p| {
-        let near = tree.within_unsorted::<SquaredEuclidean>(&p.to_array(), r2);
-        if near.len() >= 3 {
-            *p = near.iter().map(|n| local[n.item as usize]).sum::<Vec3>() / near.len() as f32;
-        }
-    });
+    let pulled: Vec<bool> = positions
+        .par_iter_mut()
+        .map(|p| {
+            let near = tree.within_unsorted::<SquaredEuclidean>(&p.to_array(), r2);
+            let enough = near.len() >= 3;
+            if enough {
+                *p = near.iter().map(|n| local[n.item as usize]).sum::<Vec3>() / near.len() as f32;
+            }
+            enough
+        })
+        .collect();
+    span_holes(&mut positions, &rings, &pulled);
     taubin(&mut positions, &rings, 2);
     let colors = colors.map(|c| vertex_colors(&positions, &tree, c));
     let positions = positions
@@ -180,6 +186,27 @@ fn neighbours(n: usize, triangles: &[[u32; 3]]) -> Vec<Vec<u32>> {
         r.dedup();
     }
     rings
+}
+
+/// Rounds of [`span_holes`]: enough to settle a hole a few lattice steps across.
+const HOLE_ROUNDS: usize = 25;
+
+/// The vertices over a hole of the scan (none pulled to points) settle to the mean of
+/// their neighbours, the pulled ones held: a membrane across the hole instead of the
+/// lattice's steps standing out of the pulled surface around it.
+fn span_holes(positions: &mut [Vec3], rings: &[Vec<u32>], pulled: &[bool]) {
+    let free: Vec<usize> = (0..positions.len()).filter(|&i| !pulled[i]).collect();
+    for _ in 0..HOLE_ROUNDS {
+        for &i in &free {
+            let ring = &rings[i];
+            if !ring.is_empty() {
+                let mean =
+                    ring.iter().map(|&j| positions[j as usize]).sum::<Vec3>() / ring.len() as f32;
+                // Half way each round: neighbours that share a ring do not fall together.
+                positions[i] = positions[i].lerp(mean, 0.5);
+            }
+        }
+    }
 }
 
 /// `rounds` of Taubin smoothing: a shrinking step towards the neighbours' mean (λ) and
