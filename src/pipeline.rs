@@ -396,9 +396,12 @@ pub fn rig_file(path: &Path, opts: &RigOptions) -> Result<RigOutput> {
     } else {
         (geometry, appearance)
     };
-    let t = Instant::now();
-    let weights = skin::skin_weights(&geometry, &r.rig);
-    timings.push(("skin weights".to_string(), t.elapsed().as_secs_f64()));
+    let (weights, skin_steps) = skin::skin_weights_timed(&geometry, &r.rig);
+    timings.extend(
+        skin_steps
+            .into_iter()
+            .map(|(s, v)| (format!("skin weights: {s}"), v)),
+    );
     Ok(RigOutput {
         timings,
         geometry,

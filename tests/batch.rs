@@ -120,6 +120,7 @@ fn a_folder_rigs_the_good_scans_and_reports_the_broken_ones() {
             .collect();
         assert!(stages.contains(&"solid fill"), "{stages:?}");
         assert!(stages.contains(&"write glb"), "{stages:?}");
+        assert!(stages.contains(&"skin weights: heat solve"), "{stages:?}");
         assert!(l["seconds"].as_f64().expect("seconds") > 0.0);
     }
     for (bad, needle) in [

@@ -99,6 +99,19 @@ fn bounds(points: &[Vec3]) -> (Vec3, Vec3) {
 /// four joints (indices into `rig.joints`) with weights summing to 1. A rig without
 /// joints gives all-zero weights.
 pub fn skin_weights(geometry: &Geometry, rig: &Rig) -> Weights {
+    skin_weights_timed(geometry, rig).0
+}
+
+/// [`skin_weights`] with the seconds each of its steps took, in running order (the voxel
+/// solid, the bone territories and the graph, the heat solve, the transfer to the
+/// vertices).
+pub fn skin_weights_timed(geometry: &Geometry, rig: &Rig) -> (Weights, Vec<(&'static str, f64)>) {
+    let mut clock = std::time::Instant::now();
+    let mut timings = Vec::with_capacity(4);
+    let mut lap = |name: &'static str| {
+        timings.push((name, clock.elapsed().as_secs_f64()));
+        clock = std::time::Instant::now();
+    };
     let n = geometry.positions.len();
     let (lo, hi) = bounds(&geometry.positions);
     let height = if rig.height.is_finite() && rig.height > 0.0 {
@@ -109,16 +122,21 @@ pub fn skin_weights(geometry: &Geometry, rig: &Rig) -> Weights {
     let bones = Bones::new(rig, height);
     let m = bones.len();
     if m == 0 || n == 0 {
-        return vec![[(0, 0.0); 4]; n];
+        return (vec![[(0, 0.0); 4]; n], Vec::new());
     }
     let solid = Solid::new(geometry, height);
+    lap("voxel solid");
     let domain = if geometry.is_mesh() && n <= DIRECT_LIMIT {
         mesh_domain(geometry, &bones, &solid, height)
     } else {
         proxy_domain(geometry, &bones, &solid, height)
     };
+    lap("bone territories and graph");
     let node_weights = solve(&domain.level, &bones, height, 0);
-    transfer(geometry, &domain, &bones, &node_weights)
+    lap("heat solve");
+    let weights = transfer(geometry, &domain, &bones, &node_weights);
+    lap("to the vertices");
+    (weights, timings)
 }
 
 #[cfg(test)]
