@@ -49,6 +49,7 @@
 //!   are dropped and the rest normalised to 1.
 
 mod bones;
+mod cg;
 mod domain;
 mod heat;
 mod transfer;
