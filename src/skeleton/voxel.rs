@@ -160,47 +160,55 @@ pub fn keep_large_labels(label: &[u32], sizes: &[usize], keep_fraction: f32) -> 
 /// (soles, armpits) open one or two directions, not five.
 pub fn solid_fill(grid: &Grid, surface: &[bool], min_dirs: u8) -> Vec<bool> {
     use rayon::prelude::*;
-    let d = grid.dims;
-    let axes = [IVec3::X, IVec3::Y, IVec3::Z];
-    // The three axes sweep independently: one count per axis, in parallel.
-    let per_axis: Vec<Vec<u8>> = (0..3usize)
-        .into_par_iter()
-        .map(|a| {
-            let step = axes[a];
-            let mut hits = vec![0u8; surface.len()];
-            let len = d[a];
-            // Iterate over every line along axis `a`.
-            let (b, c) = ((a + 1) % 3, (a + 2) % 3);
-            for u in 0..d[b] {
-                for v in 0..d[c] {
-                    let mut base = IVec3::ZERO;
-                    base[b] = u;
-                    base[c] = v;
-                    // Forward: a surface cell seen at or before this one.
-                    let mut seen = false;
-                    for t in 0..len {
-                        let i = grid.index(base + step * t);
-                        seen |= surface[i];
-                        if seen {
-                            hits[i] += 1;
-                        }
-                    }
-                    seen = false;
-                    for t in (0..len).rev() {
-                        let i = grid.index(base + step * t);
-                        seen |= surface[i];
-                        if seen {
-                            hits[i] += 1;
-                        }
-                    }
+    let (nx, ny, nz) = (
+        grid.dims.x as usize,
+        grid.dims.y as usize,
+        grid.dims.z as usize,
+    );
+    if surface.len() != nx * ny * nz {
+        return surface.to_vec();
+    }
+    // A surface cell lies beyond cell t of a line in the forward direction when t is at
+    // or past the line's first surface cell, and backward when at or before its last:
+    // the first and last of every line along each axis, found in one pass, say it all.
+    let none = (u32::MAX, 0u32);
+    let mut along_x = vec![none; ny * nz];
+    let mut along_y = vec![none; nx * nz];
+    let mut along_z = vec![none; nx * ny];
+    let mark = |span: &mut (u32, u32), t: usize| {
+        let t = t as u32 + 1; // 1-based: 0 is "no last".
+        span.0 = span.0.min(t);
+        span.1 = span.1.max(t);
+    };
+    for z in 0..nz {
+        for y in 0..ny {
+            let row = &surface[(z * ny + y) * nx..(z * ny + y + 1) * nx];
+            for (x, _) in row.iter().enumerate().filter(|(_, &s)| s) {
+                mark(&mut along_x[z * ny + y], x);
+                mark(&mut along_y[z * nx + x], y);
+                mark(&mut along_z[y * nx + x], z);
+            }
+        }
+    }
+    let dirs = |span: (u32, u32), t: usize| -> u8 {
+        let t = t as u32 + 1;
+        (t >= span.0) as u8 + (t <= span.1) as u8
+    };
+    let mut out = vec![false; surface.len()];
+    out.par_chunks_mut(nx * ny)
+        .enumerate()
+        .for_each(|(z, slab)| {
+            for (y, row) in slab.chunks_mut(nx).enumerate() {
+                let sx = along_x[z * ny + y];
+                let base = (z * ny + y) * nx;
+                for (x, o) in row.iter_mut().enumerate() {
+                    let count =
+                        dirs(sx, x) + dirs(along_y[z * nx + x], y) + dirs(along_z[y * nx + x], z);
+                    *o = surface[base + x] || count >= min_dirs;
                 }
             }
-            hits
-        })
-        .collect();
-    (0..surface.len())
-        .map(|i| surface[i] || per_axis.iter().map(|h| h[i]).sum::<u8>() >= min_dirs)
-        .collect()
+        });
+    out
 }
 
 /// Joins pieces torn off the body by holes in a scan (a foot cut off at a torn ankle):
@@ -399,6 +407,56 @@ mod tests {
         let dep = depth(&grid, &solid);
         let centre = grid.index(grid.cell_of(Vec3::ZERO).unwrap());
         assert!((dep[centre] * 0.05 - 1.0).abs() < 0.12, "{}", dep[centre]);
+    }
+
+    /// The fill by its definition: cell by cell, walk each of the six directions.
+    fn solid_fill_by_walking(grid: &Grid, surface: &[bool], min_dirs: u8) -> Vec<bool> {
+        let steps = [
+            IVec3::X,
+            IVec3::NEG_X,
+            IVec3::Y,
+            IVec3::NEG_Y,
+            IVec3::Z,
+            IVec3::NEG_Z,
+        ];
+        (0..grid.len())
+            .map(|i| {
+                let c = grid.cell(i);
+                let beyond = |d: IVec3| {
+                    let mut p = c;
+                    while grid.contains(p) {
+                        if surface[grid.index(p)] {
+                            return true;
+                        }
+                        p += d;
+                    }
+                    false
+                };
+                surface[i] || steps.iter().filter(|&&d| beyond(d)).count() >= min_dirs as usize
+            })
+            .collect()
+    }
+
+    #[test]
+    fn solid_fill_matches_its_definition() {
+        let grid = Grid {
+            origin: Vec3::ZERO,
+            size: 1.0,
+            dims: IVec3::new(13, 9, 7),
+        };
+        // A pseudo-random sparse shell: cells set by a fixed hash.
+        for density in [3u32, 11, 40] {
+            let surface: Vec<bool> = (0..grid.len() as u32)
+                .map(|i| i.wrapping_mul(2_654_435_761).rotate_left(7) % 100 < density)
+                .collect();
+            for min_dirs in [1u8, 3, 5, 6] {
+                assert_eq!(
+                    solid_fill(&grid, &surface, min_dirs),
+                    solid_fill_by_walking(&grid, &surface, min_dirs),
+                    "density {density} min_dirs {min_dirs}"
+                );
+            }
+        }
     }
 
     #[test]
