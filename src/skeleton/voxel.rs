@@ -56,8 +56,10 @@ impl Grid {
         self.len() == 0
     }
     pub fn cell_of(&self, p: Vec3) -> Option<IVec3> {
-        let c = ((p - self.origin) / self.size).floor();
-        if !c.is_finite() {
+        let c = (p - self.origin) / self.size;
+        // Below zero is outside (NaN fails too), so truncation does what floor would, at
+        // a fraction of its cost; the saturating cast puts infinities outside as well.
+        if !(c.x >= 0.0 && c.y >= 0.0 && c.z >= 0.0) {
             return None;
         }
         let c = c.as_ivec3();

@@ -169,7 +169,8 @@ pub(super) fn cluster(
             .par_iter()
             .zip(near)
             .map(|(p, nv)| {
-                let c = ((*p - lo) / cell).floor();
+                // Clamped at zero, truncation is floor.
+                let c = (*p - lo) / cell;
                 let c = if c.is_finite() { c } else { Vec3::ZERO };
                 let c = c.clamp(Vec3::ZERO, Vec3::splat(((1u32 << 19) - 1) as f32));
                 let (x, y, z) = (c.x as u64, c.y as u64, c.z as u64);

@@ -133,44 +133,94 @@ pub(super) fn nearest_visible(p: Vec3, normal: Vec3, bones: &Bones, solid: &Soli
 }
 
 fn nearest_visible_bone(p: Vec3, normal: Vec3, bones: &Bones, solid: &Solid) -> Near {
-    let m = bones.len();
-    let mut order = [(f32::INFINITY, 0u16, Vec3::ZERO); MAX_JOINTS];
-    for (j, shape) in bones.shapes.iter().enumerate() {
-        let (d, q) = shape.closest(p);
-        order[j] = (if d.is_nan() { f32::INFINITY } else { d }, j as u16, q);
-    }
-    let order = &mut order[..m];
-    order.sort_unstable_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
+    let mut near = Nearest::new(p, bones);
+    let tries = bones.len().min(VISIBILITY_TRIES);
     let faces = |q: Vec3| normal == Vec3::ZERO || (p - q).dot(normal) >= FACING * (p - q).length();
-    let first = order
-        .iter()
-        .take(VISIBILITY_TRIES)
-        .find(|&&(_, _, q)| faces(q) && solid.sees(p, q))
-        .or_else(|| {
-            order
-                .iter()
-                .take(VISIBILITY_TRIES)
-                .find(|&&(_, _, q)| solid.sees(p, q))
+    // Whether the k-th nearest bone is seen, kept for the second pass.
+    let mut seen = [None; VISIBILITY_TRIES];
+    let mut first = None;
+    for (k, seen) in seen.iter_mut().enumerate().take(tries) {
+        let j = near.nth(k);
+        let q = near.dist[j].1;
+        if faces(q) {
+            let sees = solid.sees(p, q);
+            *seen = Some(sees);
+            if sees {
+                first = Some(j);
+                break;
+            }
+        }
+    }
+    if first.is_none() {
+        first = (0..tries).find_map(|k| {
+            let j = near.nth(k);
+            let sees = seen[k].unwrap_or_else(|| solid.sees(p, near.dist[j].1));
+            sees.then_some(j)
         });
-    if let Some(&(d, j, _)) = first {
+    }
+    let j0 = near.nth(0);
+    let d0 = near.dist[j0].0;
+    if let Some(j) = first {
         // Fingers, toes and ears are thinner than the voxels: an extremity's bone that
         // is nearest still wins over a visible bone of its own chain.
-        let (d0, j0, _) = order[0];
-        let (d, j) = if bones.thin[j0 as usize] && bones.part[j0 as usize] == bones.part[j as usize]
-        {
-            (d0, j0)
+        let j = if bones.thin[j0] && bones.part[j0] == bones.part[j] {
+            j0
         } else {
-            (d, j)
+            j
         };
         return Near {
-            bone: j,
-            dist: d,
+            bone: j as u16,
+            dist: near.dist[j].0,
             visible: true,
         };
     }
     Near {
-        bone: order[0].1,
-        dist: order[0].0,
+        bone: j0 as u16,
+        dist: d0,
         visible: false,
+    }
+}
+
+/// The bones by distance from a point, nearest first (ties by index), picked one at a
+/// time: most points see their nearest bone, so sorting all of them would be wasted.
+struct Nearest {
+    /// Per bone: distance (NaN as infinite) and nearest point.
+    dist: [(f32, Vec3); MAX_JOINTS],
+    m: usize,
+    order: [usize; VISIBILITY_TRIES],
+    picked: usize,
+    taken: u64,
+}
+
+impl Nearest {
+    fn new(p: Vec3, bones: &Bones) -> Nearest {
+        let mut dist = [(f32::INFINITY, Vec3::ZERO); MAX_JOINTS];
+        for (d, shape) in dist.iter_mut().zip(&bones.shapes) {
+            let (l, q) = shape.closest(p);
+            *d = (if l.is_nan() { f32::INFINITY } else { l }, q);
+        }
+        Nearest {
+            dist,
+            m: bones.len().min(MAX_JOINTS),
+            order: [0; VISIBILITY_TRIES],
+            picked: 0,
+            taken: 0,
+        }
+    }
+
+    /// The k-th nearest bone (k < [`VISIBILITY_TRIES`] and k < the number of bones).
+    fn nth(&mut self, k: usize) -> usize {
+        while self.picked <= k {
+            let mut best = usize::MAX;
+            for j in (0..self.m).filter(|&j| self.taken & (1 << j) == 0) {
+                if best == usize::MAX || self.dist[j].0.total_cmp(&self.dist[best].0).is_lt() {
+                    best = j;
+                }
+            }
+            self.taken |= 1 << best;
+            self.order[self.picked] = best;
+            self.picked += 1;
+        }
+        self.order[k]
     }
 }
