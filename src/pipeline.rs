@@ -48,15 +48,22 @@ fn refusal(points: usize, why: String) -> String {
 }
 
 /// The points the skeleton is extracted from: the cloud itself, or an area-uniform
-/// sample of the mesh surface.
+/// sample of the mesh surface; at most the default [`SkeletonParams::max_points`].
 pub fn slicing_points(g: &Geometry) -> Vec<Vec3> {
+    slicing_points_within(g, SkeletonParams::default().max_points)
+}
+
+/// [`slicing_points`], at most `max_points` of them: a bigger cloud is subsampled
+/// (uniformly at random, the same points every run).
+pub fn slicing_points_within(g: &Geometry, max_points: usize) -> Vec<Vec3> {
+    let max_points = max_points.max(1);
     if g.is_mesh() {
-        let s = io::sample_surface(g, MESH_SAMPLES, 0x5eed);
+        let s = io::sample_surface(g, MESH_SAMPLES.min(max_points), 0x5eed);
         if !s.is_empty() {
             return s;
         }
     }
-    g.positions.clone()
+    io::subsample(&g.positions, max_points, 0x5eed)
 }
 
 /// Where the surface's sheets touch ([`crate::skeleton::seams`]): found on a mesh from its own
@@ -81,7 +88,7 @@ pub fn skeleton_of(
     g: &Geometry,
     params: &SkeletonParams,
 ) -> Result<(Vec<Vec3>, SkeletonResult)> {
-    let pts = slicing_points(g);
+    let pts = slicing_points_within(g, params.max_points);
     let r = skeleton::extract_parted(&pts, &|| surface_seams(g, &pts), params, &mut |_| true)
         .map_err(|e| Error::bad_input(path, refusal(pts.len(), e.0)))?;
     Ok((pts, r))
@@ -289,7 +296,7 @@ fn assemble(
 /// file.
 pub fn rig_of(path: &Path, geometry: &Geometry, opts: &RigOptions) -> Result<Rigged> {
     let t = Instant::now();
-    let pts = slicing_points(geometry);
+    let pts = slicing_points_within(geometry, opts.params.max_points);
     let sampled = t.elapsed().as_secs_f64();
     // The rigs the self-check saw: the one that passed is taken (extraction stops at
     // it); the first offered is the one returned when none passed.

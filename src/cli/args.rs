@@ -72,6 +72,10 @@ pub struct ParamArgs {
     /// Interpolation points per joining line (centralisation, Table 2).
     #[arg(long, default_value_t = SkeletonParams::default().interpolation_points)]
     interpolation_points: usize,
+    /// Most points the skeleton is read from: a bigger cloud is subsampled for it, at
+    /// random (the same points every run); the skin weights still cover every point.
+    #[arg(long, default_value_t = SkeletonParams::default().max_points)]
+    max_points: usize,
 }
 
 impl ParamArgs {
@@ -82,6 +86,7 @@ impl ParamArgs {
             search_step: self.search_step.clamp(1e-4, 1.0),
             interpolation_points: self.interpolation_points.min(100),
             up: None,
+            max_points: self.max_points.max(1000),
         }
     }
 }

@@ -50,6 +50,25 @@ pub fn sample_surface(g: &Geometry, n: usize, seed: u64) -> Vec<Vec3> {
     out
 }
 
+/// `n` of the points, chosen uniformly at random (the same ones for the same inputs and
+/// `seed`), in their input order; all of them when there are at most `n`.
+pub fn subsample(points: &[Vec3], n: usize, seed: u64) -> Vec<Vec3> {
+    if points.len() <= n {
+        return points.to_vec();
+    }
+    // The first n places of a partial Fisher–Yates shuffle, then back in input order.
+    let mut index: Vec<u32> = (0..points.len() as u32).collect();
+    let mut rng = SplitMix64(seed);
+    for k in 0..n {
+        let left = (index.len() - k) as u64;
+        let pick = k + (rng.next_u64() % left) as usize;
+        index.swap(k, pick);
+    }
+    index.truncate(n);
+    index.sort_unstable();
+    index.iter().map(|&i| points[i as usize]).collect()
+}
+
 /// SplitMix64: tiny, fast, and good enough for sampling; any seed (0 included) is fine.
 pub(super) struct SplitMix64(pub(super) u64);
 
@@ -72,6 +91,22 @@ impl SplitMix64 {
 mod tests {
     use super::*;
     use crate::io::tests::cloud;
+
+    #[test]
+    fn subsample_keeps_n_distinct_points_in_order() {
+        let pts: Vec<Vec3> = (0..1000).map(|i| Vec3::new(i as f32, 0.0, 0.0)).collect();
+        let s = subsample(&pts, 100, 7);
+        assert_eq!(s.len(), 100);
+        assert!(
+            s.windows(2).all(|w| w[0].x < w[1].x),
+            "in input order, no repeats"
+        );
+        assert_eq!(s, subsample(&pts, 100, 7));
+        assert_ne!(s, subsample(&pts, 100, 8));
+        // Spread over the whole input, not its start.
+        assert!(s.iter().filter(|p| p.x >= 500.0).count() > 30);
+        assert_eq!(subsample(&pts, 5000, 7), pts);
+    }
 
     #[test]
     fn sample_surface_is_deterministic_uniform_and_skips_degenerates() {

@@ -28,6 +28,9 @@ pub struct SkeletonParams {
     /// The body's up in the input frame, when the user knows it: the head is then
     /// looked for at the top.
     pub up: Option<Vec3>,
+    /// Most points the skeleton is read from: a bigger cloud is subsampled for it (the
+    /// skin weights still cover every point).
+    pub max_points: usize,
 }
 
 impl Default for SkeletonParams {
@@ -38,6 +41,7 @@ impl Default for SkeletonParams {
             search_step: 0.01,
             interpolation_points: 7,
             up: None,
+            max_points: 300_000,
         }
     }
 }

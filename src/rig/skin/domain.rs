@@ -6,7 +6,7 @@
 
 use super::bones::{Bones, Part};
 use super::heat::heat_of;
-use super::visibility::{nearest_visible, Near, Solid};
+use super::visibility::{cell_territories, nearest_visible, Near, Solid, DENSE_CLOUD};
 use super::{bounds, positive, PROXY_TARGET};
 use crate::geometry::Geometry;
 use glam::Vec3;
@@ -278,12 +278,15 @@ pub(super) fn proxy_domain(g: &Geometry, bones: &Bones, solid: &Solid, height: f
     } else {
         vec![Vec3::ZERO; n]
     };
-    let near: Vec<Near> = g
-        .positions
-        .par_iter()
-        .zip(&normals)
-        .map(|(p, nv)| nearest_visible(*p, *nv, bones, solid))
-        .collect();
+    let near: Vec<Near> = if !g.is_mesh() && n > DENSE_CLOUD {
+        cell_territories(&g.positions, bones, solid)
+    } else {
+        g.positions
+            .par_iter()
+            .zip(&normals)
+            .map(|(p, nv)| nearest_visible(*p, *nv, bones, solid))
+            .collect()
+    };
     let c = cluster(&g.positions, &near, bones, PROXY_TARGET, height / 60.0);
     let raw: Vec<(u32, u32)> = if g.is_mesh() {
         g.triangles

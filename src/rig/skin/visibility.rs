@@ -111,6 +111,50 @@ pub(super) struct Near {
     pub(super) visible: bool,
 }
 
+/// Clouds with more points than this take their bone territories cell by cell.
+pub(super) const DENSE_CLOUD: usize = 300_000;
+
+/// The territory of every point of a dense cloud (no normals), taken once per cell of the
+/// visibility grid at the mean of the cell's points: the visibility test already works
+/// at that resolution, and a cell holds dozens of points of a million-point cloud.
+/// Points outside the grid are taken one by one.
+pub(super) fn cell_territories(points: &[Vec3], bones: &Bones, solid: &Solid) -> Vec<Near> {
+    use rayon::prelude::*;
+    let grid = &solid.grid;
+    let cell: Vec<u32> = points
+        .par_iter()
+        .map(|p| grid.cell_of(*p).map_or(u32::MAX, |c| grid.index(c) as u32))
+        .collect();
+    // Each occupied cell's slot, and the sum and count of its points.
+    let mut slot = vec![u32::MAX; grid.len()];
+    let mut sums: Vec<(Vec3, u32)> = Vec::new();
+    for (&c, p) in cell.iter().zip(points) {
+        if c == u32::MAX {
+            continue;
+        }
+        let s = &mut slot[c as usize];
+        if *s == u32::MAX {
+            *s = sums.len() as u32;
+            sums.push((Vec3::ZERO, 0));
+        }
+        let entry = &mut sums[*s as usize];
+        entry.0 += *p;
+        entry.1 += 1;
+    }
+    let per_cell: Vec<Near> = sums
+        .par_iter()
+        .map(|&(sum, count)| nearest_visible(sum / count as f32, Vec3::ZERO, bones, solid))
+        .collect();
+    points
+        .par_iter()
+        .zip(&cell)
+        .map(|(p, &c)| match c {
+            u32::MAX => nearest_visible(*p, Vec3::ZERO, bones, solid),
+            c => per_cell[slot[c as usize] as usize],
+        })
+        .collect()
+}
+
 /// The bone whose territory a point at `p` (with outward `normal`, or zero when
 /// unknown) belongs to: the nearest one that it sees and faces away from (or failing
 /// that, sees), then the tilted planes between limb roots and their parents.
