@@ -6,7 +6,7 @@ use super::bones::Bones;
 use super::bounds;
 use super::cg::conjugate_gradients;
 use super::domain::{adjacency, cluster, graph_edges, Level};
-use super::transfer::blend_at;
+use super::transfer::{blend_at, Padded, LANES};
 use super::visibility::Near;
 use rayon::prelude::*;
 
@@ -107,13 +107,27 @@ pub(super) fn solve(level: &Level, bones: &Bones, height: f32, depth: usize) -> 
             let (start, nbr) = adjacency(coarse.pos.len(), &coarse.edges);
             let soft = (0.5 * cell).powi(2).max(f32::MIN_POSITIVE);
             let mut x = vec![0.0f32; n * m];
+            let padded = Padded::new(&xc, m);
             x.par_chunks_mut(m)
                 .with_min_len(256)
                 .enumerate()
-                .for_each(|(i, xi)| {
-                    let o = owner[i] as usize;
-                    blend_at(level.pos[i], o, &coarse.pos, &start, &nbr, &xc, m, soft, xi)
-                });
+                .for_each_init(
+                    || vec![[0.0f32; LANES]; padded.lanes],
+                    |acc, (i, xi)| {
+                        let o = owner[i] as usize;
+                        blend_at(
+                            level.pos[i],
+                            o,
+                            &coarse.pos,
+                            &start,
+                            &nbr,
+                            &padded,
+                            soft,
+                            acc,
+                        );
+                        xi.copy_from_slice(&acc.as_flattened()[..m]);
+                    },
+                );
             x0 = Some(x);
         }
     }

@@ -47,6 +47,32 @@ fn pick(w: &[f32], bones: &Bones, near: u16) -> [(u16, f32); 4] {
     top
 }
 
+/// Columns per lane of [`Padded`] weights.
+pub(super) const LANES: usize = 8;
+pub(super) type Lane = [f32; LANES];
+
+/// Node × bone weights with each node's row padded with zeros to whole lanes, so that
+/// blending runs on fixed-size arrays the compiler vectorises.
+pub(super) struct Padded {
+    pub(super) rows: Vec<Lane>,
+    pub(super) lanes: usize,
+}
+
+impl Padded {
+    pub(super) fn new(w: &[f32], m: usize) -> Padded {
+        let lanes = m.div_ceil(LANES).max(1);
+        let n = w.len().checked_div(m).unwrap_or(0);
+        let mut rows = vec![[0.0f32; LANES]; n * lanes];
+        for (row, wi) in rows.chunks_mut(lanes).zip(w.chunks(m.max(1))) {
+            row.as_flattened_mut()[..wi.len()].copy_from_slice(wi);
+        }
+        Padded { rows, lanes }
+    }
+    fn row(&self, k: usize) -> &[Lane] {
+        &self.rows[k * self.lanes..(k + 1) * self.lanes]
+    }
+}
+
 /// Node weights to the input's vertices.
 pub(super) fn transfer(g: &Geometry, d: &Domain, bones: &Bones, w: &[f32]) -> Weights {
     let m = bones.len();
@@ -60,21 +86,23 @@ pub(super) fn transfer(g: &Geometry, d: &Domain, bones: &Bones, w: &[f32]) -> We
     }
     let (start, nbr) = adjacency(level.pos.len(), &level.edges);
     let soft = (0.5 * d.cell).powi(2).max(f32::MIN_POSITIVE);
+    let padded = Padded::new(w, m);
     g.positions
         .par_iter()
         .zip(&d.owner)
         .map_init(
-            || vec![0.0f32; m],
+            || vec![[0.0f32; LANES]; padded.lanes],
             |acc, (p, &o)| {
                 let o = o as usize;
-                blend_at(*p, o, &level.pos, &start, &nbr, w, m, soft, acc);
-                pick(acc, bones, level.near[o].bone)
+                blend_at(*p, o, &level.pos, &start, &nbr, &padded, soft, acc);
+                pick(&acc.as_flattened()[..m], bones, level.near[o].bone)
             },
         )
         .collect()
 }
 
-/// Inverse-distance blend, at `p`, of node `o`'s weights and its neighbours', into `acc`.
+/// Inverse-distance blend, at `p`, of node `o`'s weights and its neighbours', into `acc`
+/// (one row of lanes).
 #[allow(clippy::too_many_arguments)]
 pub(super) fn blend_at(
     p: Vec3,
@@ -82,18 +110,22 @@ pub(super) fn blend_at(
     pos: &[Vec3],
     start: &[usize],
     nbr: &[u32],
-    w: &[f32],
-    m: usize,
+    w: &Padded,
     soft: f32,
-    acc: &mut [f32],
+    acc: &mut [Lane],
 ) {
-    acc.iter_mut().for_each(|a| *a = 0.0);
+    acc.iter_mut().for_each(|a| *a = [0.0; LANES]);
     let mut total = 0.0;
     let mut add = |k: usize| {
         let s = 1.0 / ((p - pos[k]).length_squared() + soft);
         total += s;
-        for (a, &v) in acc.iter_mut().zip(&w[k * m..(k + 1) * m]) {
-            *a += s * v;
+        for (a, v) in acc.iter_mut().zip(w.row(k)) {
+            // On a copy, which the compiler keeps in a vector register.
+            let mut sum = *a;
+            for c in 0..LANES {
+                sum[c] += s * v[c];
+            }
+            *a = sum;
         }
     };
     add(o);
@@ -101,6 +133,10 @@ pub(super) fn blend_at(
         add(k as usize);
     }
     if total > 0.0 {
-        acc.iter_mut().for_each(|a| *a /= total);
+        for a in acc.iter_mut() {
+            for v in a.iter_mut() {
+                *v /= total;
+            }
+        }
     }
 }
