@@ -9,6 +9,7 @@ use gltf_json as json;
 use json::accessor::{ComponentType, Type};
 use json::buffer::Target;
 use json::validation::{Checked, Checked::Valid, USize64};
+use rayon::prelude::*;
 
 use super::animation;
 use super::look::{self, Layout};
@@ -28,8 +29,29 @@ type Attributes = BTreeMap<Checked<json::mesh::Semantic>, json::Index<json::Acce
 
 /// Builds the binary glTF in memory. The same scene always gives the same bytes.
 pub fn to_glb(scene: &ExportScene) -> Result<Vec<u8>> {
+    Ok(to_glb_parts(scene)?.into_bytes())
+}
+
+/// [`to_glb`] as its two parts, to be written one after the other without copying the
+/// binary chunk into one buffer.
+pub fn to_glb_parts(scene: &ExportScene) -> Result<Glb> {
     let (root, bin) = document(scene, &joint_world_rotations(scene.joints))?;
     finish(root, bin)
+}
+
+/// A binary glTF: `head` (the header, the JSON chunk and the binary chunk's header),
+/// then `bin` (the binary chunk's padded data).
+pub struct Glb {
+    pub head: Vec<u8>,
+    pub bin: Vec<u8>,
+}
+
+impl Glb {
+    pub fn into_bytes(self) -> Vec<u8> {
+        let mut out = self.head;
+        out.extend_from_slice(&self.bin);
+        out
+    }
 }
 
 /// The glTF document and its binary chunk, each joint at rest under `rotations` (its
@@ -105,7 +127,12 @@ fn vertex_data(
     let geometry: &Geometry = &layout.geometry;
     let vertex_count = geometry.positions.len();
     let (min, max) = bounds(&geometry.positions);
-    let positions = bin.view(vec3_bytes(&geometry.positions), Some(Target::ArrayBuffer));
+    // Positions, normals, joints and weights, and the triangles' indices.
+    let per_vertex = if geometry.is_mesh() { 24 } else { 12 } + 24;
+    bin.reserve(vertex_count * per_vertex + geometry.triangles.len() * 12);
+    let positions = bin.view_with(Some(Target::ArrayBuffer), |data| {
+        push_vec3(data, &geometry.positions)
+    });
     let mut attributes = Attributes::new();
     attributes.insert(
         Valid(json::mesh::Semantic::Positions),
@@ -124,7 +151,7 @@ fn vertex_data(
         if let Some(map) = &layout.input_vertex {
             normals = map.iter().map(|&v| normals[v as usize]).collect();
         }
-        let view = bin.view(vec3_bytes(&normals), Some(Target::ArrayBuffer));
+        let view = bin.view_with(Some(Target::ArrayBuffer), |data| push_vec3(data, &normals));
         attributes.insert(
             Valid(json::mesh::Semantic::Normals),
             root.push(accessor(
@@ -168,24 +195,35 @@ fn skin_attributes(
 ) -> Result<()> {
     let joints = scene.joints;
     let vertex_count = layout.geometry.positions.len();
-    let mut joint_bytes = Vec::new();
-    let mut weight_bytes = Vec::with_capacity(vertex_count * 16);
     let narrow = joints.len() < 256;
-    for (v, raw) in layout.weights.iter().enumerate() {
-        let (ids, ws) = clean_influences(raw, joints.len())
-            .map_err(|msg| Error::Internal(format!("skin weights of vertex {v}: {msg}")))?;
-        for id in ids {
-            if narrow {
-                joint_bytes.push(id as u8);
-            } else {
-                joint_bytes.extend_from_slice(&id.to_le_bytes());
+    let cleaned: std::result::Result<Vec<_>, String> = layout
+        .weights
+        .par_iter()
+        .map(|raw| clean_influences(raw, joints.len()))
+        .collect();
+    let Ok(cleaned) = cleaned else {
+        // Named by the first bad vertex, whichever the threads met first.
+        let bad = layout.weights.iter().enumerate().find_map(|(v, raw)| {
+            clean_influences(raw, joints.len())
+                .err()
+                .map(|msg| (v, msg))
+        });
+        let (v, msg) = bad.unwrap_or((0, "unknown".into()));
+        return Err(Error::Internal(format!(
+            "skin weights of vertex {v}: {msg}"
+        )));
+    };
+    let view = bin.view_with(Some(Target::ArrayBuffer), |data| {
+        for (ids, _) in &cleaned {
+            for &id in ids {
+                if narrow {
+                    data.push(id as u8);
+                } else {
+                    data.extend_from_slice(&id.to_le_bytes());
+                }
             }
         }
-        for w in ws {
-            weight_bytes.extend_from_slice(&w.to_le_bytes());
-        }
-    }
-    let view = bin.view(joint_bytes, Some(Target::ArrayBuffer));
+    });
     let component = if narrow {
         ComponentType::U8
     } else {
@@ -195,7 +233,13 @@ fn skin_attributes(
         Valid(json::mesh::Semantic::Joints(0)),
         root.push(accessor(view, vertex_count, component, Type::Vec4, None)),
     );
-    let view = bin.view(weight_bytes, Some(Target::ArrayBuffer));
+    let view = bin.view_with(Some(Target::ArrayBuffer), |data| {
+        for (_, ws) in &cleaned {
+            for w in ws {
+                data.extend_from_slice(&w.to_le_bytes());
+            }
+        }
+    });
     attributes.insert(
         Valid(json::mesh::Semantic::Weights(0)),
         root.push(accessor(
@@ -401,7 +445,7 @@ fn scene_extras(scene: &ExportScene) -> Result<json::extras::Extras> {
 
 /// The buffer and its views into the document, then the glb container around the JSON and
 /// the binary chunk.
-fn finish(root: json::Root, bin: BinBuilder) -> Result<Vec<u8>> {
+fn finish(root: json::Root, bin: BinBuilder) -> Result<Glb> {
     finish_as(root, bin, serde_json::to_vec)
 }
 
@@ -410,7 +454,7 @@ pub(super) fn finish_as(
     mut root: json::Root,
     bin: BinBuilder,
     encode: impl FnOnce(&json::Root) -> serde_json::Result<Vec<u8>>,
-) -> Result<Vec<u8>> {
+) -> Result<Glb> {
     let (data, views) = bin.finish();
     root.buffer_views = views;
     root.push(json::Buffer {
@@ -420,23 +464,41 @@ pub(super) fn finish_as(
         extensions: None,
         extras: None,
     });
-    finish_encoded(&root, &data, encode)
+    let head = glb_head(&root, data.len(), encode)?;
+    Ok(Glb { head, bin: data })
 }
 
 /// The glb container around a finished document and its (padded) binary chunk.
 pub(super) fn finish_parts(root: &json::Root, data: &[u8]) -> Result<Vec<u8>> {
-    finish_encoded(root, data, serde_json::to_vec)
+    let mut out = glb_head(root, data.len(), serde_json::to_vec)?;
+    out.extend_from_slice(data);
+    Ok(out)
 }
 
-fn finish_encoded(
+/// Everything of the glb before the binary chunk's data (`bin_len` bytes, padded).
+fn glb_head(
     root: &json::Root,
-    data: &[u8],
+    bin_len: usize,
     encode: impl FnOnce(&json::Root) -> serde_json::Result<Vec<u8>>,
 ) -> Result<Vec<u8>> {
     let mut text =
         encode(root).map_err(|e| Error::Internal(format!("cannot encode the glTF JSON: {e}")))?;
     pad_to_4(&mut text, b' ');
-    glb_container(&text, data)
+    let total = 12 + 8 + text.len() + 8 + bin_len;
+    let too_big = || Error::Internal(format!("the glb would be {total} bytes, over 4 GiB"));
+    let total32 = u32::try_from(total).map_err(|_| too_big())?;
+    let text32 = u32::try_from(text.len()).map_err(|_| too_big())?;
+    let bin32 = u32::try_from(bin_len).map_err(|_| too_big())?;
+    let mut out = Vec::with_capacity(total - bin_len);
+    out.extend_from_slice(GLB_MAGIC);
+    out.extend_from_slice(&GLB_VERSION.to_le_bytes());
+    out.extend_from_slice(&total32.to_le_bytes());
+    out.extend_from_slice(&text32.to_le_bytes());
+    out.extend_from_slice(&CHUNK_JSON.to_le_bytes());
+    out.extend_from_slice(&text);
+    out.extend_from_slice(&bin32.to_le_bytes());
+    out.extend_from_slice(&CHUNK_BIN.to_le_bytes());
+    Ok(out)
 }
 
 /// Checks the invariants the exporter relies on; any failure is a bug upstream.
@@ -497,7 +559,9 @@ fn clean_influences(
     raw: &[(u16, f32); 4],
     joint_count: usize,
 ) -> std::result::Result<([u16; 4], [f32; 4]), String> {
-    let mut merged: Vec<(u16, f32)> = Vec::with_capacity(4);
+    // At most four distinct joints: merged in a fixed array, no allocation per vertex.
+    let mut merged = [(0u16, 0.0f32); 4];
+    let mut len = 0;
     for &(joint, w) in raw {
         if !(w.is_finite() && w > 0.0) {
             continue;
@@ -507,11 +571,15 @@ fn clean_influences(
                 "joint {joint} does not exist ({joint_count} joints)"
             ));
         }
-        match merged.iter_mut().find(|(j, _)| *j == joint) {
+        match merged[..len].iter_mut().find(|(j, _)| *j == joint) {
             Some(slot) => slot.1 += w,
-            None => merged.push((joint, w)),
+            None => {
+                merged[len] = (joint, w);
+                len += 1;
+            }
         }
     }
+    let merged = &mut merged[..len];
     // Scale by the largest weight first so that huge inputs cannot overflow the sum.
     let largest = merged.iter().map(|&(_, w)| w).fold(0.0f32, f32::max);
     let mut ids = [0u16; 4];
@@ -520,16 +588,24 @@ fn clean_influences(
         ws[0] = 1.0;
         return Ok((ids, ws));
     }
-    for slot in &mut merged {
+    for slot in merged.iter_mut() {
         slot.1 /= largest;
     }
     let sum: f32 = merged.iter().map(|&(_, w)| w).sum();
-    for slot in &mut merged {
+    for slot in merged.iter_mut() {
         slot.1 /= sum;
     }
-    merged.retain(|&(_, w)| w > 0.0);
-    merged.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
-    for (k, &(j, w)) in merged.iter().enumerate() {
+    // Largest first (ties by joint): an insertion sort, at most four entries.
+    let before = |a: &(u16, f32), b: &(u16, f32)| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)).is_lt();
+    for k in 1..merged.len() {
+        let mut i = k;
+        while i > 0 && before(&merged[i], &merged[i - 1]) {
+            merged.swap(i, i - 1);
+            i -= 1;
+        }
+    }
+    // Zeros (underflow) sort last; they are dropped.
+    for (k, &(j, w)) in merged.iter().filter(|&&(_, w)| w > 0.0).enumerate() {
         ids[k] = j;
         ws[k] = w;
     }
@@ -565,10 +641,19 @@ pub(super) fn bounds(points: &[Vec3]) -> (Vec3, Vec3) {
 }
 
 pub(super) fn vec3_bytes(v: &[Vec3]) -> Vec<u8> {
-    v.iter()
-        .flat_map(|p| p.to_array())
-        .flat_map(f32::to_le_bytes)
-        .collect()
+    let mut out = Vec::with_capacity(v.len() * 12);
+    push_vec3(&mut out, v);
+    out
+}
+
+/// Appends the vectors as little-endian f32 triples.
+fn push_vec3(out: &mut Vec<u8>, v: &[Vec3]) {
+    out.reserve(v.len() * 12);
+    for p in v {
+        for x in p.to_array() {
+            out.extend_from_slice(&x.to_le_bytes());
+        }
+    }
 }
 
 /// A JSON number holding exactly the f32 value (so min/max match the stored data bit for bit).
@@ -627,19 +712,34 @@ impl BinBuilder {
         bytes: Vec<u8>,
         target: Option<Target>,
     ) -> json::Index<json::buffer::View> {
+        self.view_with(target, |data| data.extend_from_slice(&bytes))
+    }
+
+    /// A view of what `fill` appends to the data (written in place, not copied in).
+    pub(super) fn view_with(
+        &mut self,
+        target: Option<Target>,
+        fill: impl FnOnce(&mut Vec<u8>),
+    ) -> json::Index<json::buffer::View> {
         pad_to_4(&mut self.data, 0);
+        let offset = self.data.len();
+        fill(&mut self.data);
         self.views.push(json::buffer::View {
             buffer: json::Index::new(0),
-            byte_length: USize64::from(bytes.len()),
-            byte_offset: Some(USize64::from(self.data.len())),
+            byte_length: USize64::from(self.data.len() - offset),
+            byte_offset: Some(USize64::from(offset)),
             byte_stride: None,
             name: None,
             target: target.map(Valid),
             extensions: None,
             extras: None,
         });
-        self.data.extend_from_slice(&bytes);
         json::Index::new(self.views.len() as u32 - 1)
+    }
+
+    /// Room for `bytes` more, so that big attributes do not grow the data step by step.
+    pub(super) fn reserve(&mut self, bytes: usize) {
+        self.data.reserve(bytes);
     }
 
     /// The padded data and its views.
@@ -647,26 +747,6 @@ impl BinBuilder {
         pad_to_4(&mut self.data, 0);
         (self.data, self.views)
     }
-}
-
-/// Header, JSON chunk, BIN chunk; both chunk payloads are already padded to 4 bytes.
-fn glb_container(text: &[u8], bin: &[u8]) -> Result<Vec<u8>> {
-    let total = 12 + 8 + text.len() + 8 + bin.len();
-    let too_big = || Error::Internal(format!("the glb would be {total} bytes, over 4 GiB"));
-    let total32 = u32::try_from(total).map_err(|_| too_big())?;
-    let text32 = u32::try_from(text.len()).map_err(|_| too_big())?;
-    let bin32 = u32::try_from(bin.len()).map_err(|_| too_big())?;
-    let mut out = Vec::with_capacity(total);
-    out.extend_from_slice(GLB_MAGIC);
-    out.extend_from_slice(&GLB_VERSION.to_le_bytes());
-    out.extend_from_slice(&total32.to_le_bytes());
-    out.extend_from_slice(&text32.to_le_bytes());
-    out.extend_from_slice(&CHUNK_JSON.to_le_bytes());
-    out.extend_from_slice(text);
-    out.extend_from_slice(&bin32.to_le_bytes());
-    out.extend_from_slice(&CHUNK_BIN.to_le_bytes());
-    out.extend_from_slice(bin);
-    Ok(out)
 }
 
 #[cfg(test)]

@@ -25,7 +25,7 @@ mod verify;
 pub mod vrm;
 
 pub use append::with_animation;
-pub use gltf::to_glb;
+pub use gltf::{to_glb, to_glb_parts, Glb};
 pub use vrm::to_vrm;
 
 use std::fs;
@@ -120,7 +120,8 @@ fn rest_rotation(joint: &ExportJoint, inherited: Quat) -> Quat {
 /// An existing file is kept (and `Error::Output` returned) unless `force`; on any failure no
 /// partial output file is left behind.
 pub fn write_glb(path: &Path, scene: &ExportScene, force: bool) -> Result<()> {
-    write_atomic(path, &to_glb(scene)?, force)
+    let glb = to_glb_parts(scene)?;
+    write_atomic_parts(path, &[&glb.head, &glb.bin], force)
 }
 
 /// Writes the `.vrm` atomically, as [`write_glb`]; `humanoid[i]` is joint `i`'s VRM bone.
@@ -132,6 +133,11 @@ pub fn write_vrm(path: &Path, scene: &ExportScene, humanoid: &[&str], force: boo
 /// is either complete or absent. Refuses (`Error::output`) to replace an existing file
 /// unless `force`; never leaves a partial file.
 pub fn write_atomic(path: &Path, bytes: &[u8], force: bool) -> Result<()> {
+    write_atomic_parts(path, &[bytes], force)
+}
+
+/// [`write_atomic`] of the parts one after the other.
+pub fn write_atomic_parts(path: &Path, parts: &[&[u8]], force: bool) -> Result<()> {
     let exists = || fs::symlink_metadata(path).is_ok();
     let refuse = || Error::output(path, "already exists (use --force to replace it)");
     if !force && exists() {
@@ -161,7 +167,7 @@ pub fn write_atomic(path: &Path, bytes: &[u8], force: bool) -> Result<()> {
         let _ = fs::remove_file(&tmp);
         e
     };
-    write_new_file(&tmp, bytes)
+    write_new_file(&tmp, parts)
         .map_err(|e| discard(Error::output(path, format!("cannot write: {e}"))))?;
 
     if force {
@@ -183,12 +189,14 @@ pub fn write_atomic(path: &Path, bytes: &[u8], force: bool) -> Result<()> {
     }
 }
 
-fn write_new_file(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+fn write_new_file(path: &Path, parts: &[&[u8]]) -> std::io::Result<()> {
     let mut file = fs::OpenOptions::new()
         .write(true)
         .create_new(true)
         .open(path)?;
-    file.write_all(bytes)?;
+    for bytes in parts {
+        file.write_all(bytes)?;
+    }
     file.sync_all()
 }
 

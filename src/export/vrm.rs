@@ -55,12 +55,13 @@ pub fn to_vrm(scene: &ExportScene, humanoid: &[&str]) -> Result<Vec<u8>> {
         }
     }
     root.extensions_used.push("VRMC_vrm".to_string());
-    gltf::finish_as(root, bin, |root| {
+    let glb = gltf::finish_as(root, bin, |root| {
         serde_json::to_vec(&WithExtensions {
             root,
             extensions: json!({ "VRMC_vrm": extension }),
         })
-    })
+    })?;
+    Ok(glb.into_bytes())
 }
 
 /// The document with root extensions the `gltf-json` types do not model (its own
