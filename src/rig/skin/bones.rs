@@ -192,8 +192,11 @@ impl Bones {
     pub(super) fn len(&self) -> usize {
         self.shapes.len()
     }
-    pub(super) fn allows(&self, near: u16, other: usize) -> bool {
-        self.allowed[near as usize * self.len() + other]
+    /// Per bone, whether a point whose nearest visible bone is `near` may take from it.
+    pub(super) fn allowed_from(&self, near: u16) -> &[bool] {
+        let m = self.len();
+        let start = (near as usize * m).min(self.allowed.len());
+        &self.allowed[start..(start + m).min(self.allowed.len())]
     }
     pub(super) fn links(&self, a: u16, b: u16) -> bool {
         self.linked[a as usize * self.len() + b as usize]

@@ -178,27 +178,27 @@ pub(super) fn cluster(
             })
             .collect()
     };
-    let mut keys = keys_for(cell);
-    let distinct = {
-        let mut k = keys.clone();
-        k.par_sort_unstable();
-        k.dedup();
-        k.len()
+    // Points sorted by (key, index): one sort of the pairs, which also counts the
+    // distinct keys; a second only when the cell size has to be corrected.
+    let sorted = |keys: Vec<u64>| -> (Vec<(u64, u32)>, usize) {
+        let mut pairs: Vec<(u64, u32)> = keys.into_iter().zip(0..n as u32).collect();
+        pairs.par_sort_unstable();
+        let distinct = (1 + pairs.windows(2).filter(|w| w[0].0 != w[1].0).count()).min(n);
+        (pairs, distinct)
     };
+    let (mut pairs, distinct) = sorted(keys_for(cell));
     let ratio = (distinct as f32 / target.max(1) as f32).sqrt();
     if !(0.85..=1.2).contains(&ratio) && ratio > 0.0 {
         cell = (cell * ratio).max(extent / 500_000.0);
-        keys = keys_for(cell);
+        pairs = sorted(keys_for(cell)).0;
     }
-    let mut order: Vec<u32> = (0..n as u32).collect();
-    order.par_sort_unstable_by_key(|&i| (keys[i as usize], i));
     let mut owner = vec![0u32; n];
     let mut pos: Vec<Vec3> = Vec::new();
     let mut counts: Vec<(u32, u32)> = Vec::new(); // (points, visible points)
     let mut bone_of: Vec<u16> = Vec::new();
-    for (k, &i) in order.iter().enumerate() {
+    for (k, &(key, i)) in pairs.iter().enumerate() {
         let i = i as usize;
-        if k == 0 || keys[order[k - 1] as usize] != keys[i] {
+        if k == 0 || pairs[k - 1].0 != key {
             pos.push(Vec3::ZERO);
             counts.push((0, 0));
             bone_of.push(near[i].bone);

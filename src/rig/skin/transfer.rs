@@ -14,8 +14,8 @@ use rayon::prelude::*;
 /// ones dropped; `near` alone when nothing is left.
 fn pick(w: &[f32], bones: &Bones, near: u16) -> [(u16, f32); 4] {
     let mut top = [(0u16, 0.0f32); 4];
-    for (j, &v) in w.iter().enumerate() {
-        if !positive(v) || !bones.allows(near, j) {
+    for (j, (&v, &allowed)) in w.iter().zip(bones.allowed_from(near)).enumerate() {
+        if !allowed || !positive(v) {
             continue;
         }
         if v > top[3].1 {
