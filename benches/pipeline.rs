@@ -146,5 +146,43 @@ fn main() {
         "| whole rig of samples/scan.ply (load → weights) | {:.1} ms |",
         t * 1e3
     );
+    // Clouds of one body at two densities, read from PLY like a user's file.
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"));
+    for n in [100_000usize, 1_000_000] {
+        let path = dir.join(format!("bench_cloud_{n}.ply"));
+        let pts = slicerig::io::sample_surface(&mesh, n, 1);
+        std::fs::write(&path, slicerig::io::ply_points_bytes(&pts)).expect("write the cloud");
+        let (t, out) = best_of(3, || pipeline::rig_file(&path, &opts).expect("rig"));
+        println!(
+            "| whole rig of a {n}-point cloud of samples/mesh.obj (load → weights) | {:.1} ms |",
+            t * 1e3
+        );
+        for (step, s) in out.timings.iter().filter(|(s, _)| s.starts_with("skin")) {
+            println!("| &nbsp;&nbsp;{step} | {:.1} ms |", s * 1e3);
+        }
+        let _ = std::fs::remove_file(&path);
+    }
+    // The six poses of one dev body, as the Pinocchio comparison runs them.
+    let humans = root.join("../shared/data/humans");
+    let poses = [
+        "apose",
+        "arms_forward",
+        "crouch",
+        "one_arm_up",
+        "tpose",
+        "walk",
+    ];
+    if humans.is_dir() {
+        let (t, _) = best_of(3, || {
+            for p in poses {
+                let path = humans.join(format!("neutral_{p}.obj"));
+                pipeline::rig_file(&path, &opts).expect("rig");
+            }
+        });
+        println!(
+            "| whole rigs of the six neutral_*.obj dev meshes, one after another (load → weights) | {:.1} ms |",
+            t * 1e3
+        );
+    }
     println!("\npeak memory (VmHWM): {:.0} MB", peak_rss_mb());
 }

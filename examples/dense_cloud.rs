@@ -2,8 +2,6 @@
 //! dense_cloud -- MESH N OUT.ply [SEED]` samples N points uniformly over the mesh's
 //! surface (the same sampler and seed 1 as `cargo bench`) and writes them as a binary PLY.
 
-use std::io::Write;
-
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let [mesh, n, out, rest @ ..] = args.as_slice() else {
@@ -21,19 +19,7 @@ fn main() {
     };
     let g = slicerig::io::load(std::path::Path::new(mesh)).unwrap_or_else(|e| fail(&e.to_string()));
     let points = slicerig::io::sample_surface(&g, n, seed);
-    let mut bytes = format!(
-        "ply\nformat binary_little_endian 1.0\nelement vertex {}\n\
-         property float x\nproperty float y\nproperty float z\nend_header\n",
-        points.len()
-    )
-    .into_bytes();
-    bytes.reserve(points.len() * 12);
-    for p in &points {
-        for v in p.to_array() {
-            bytes.extend_from_slice(&v.to_le_bytes());
-        }
-    }
-    let written = std::fs::File::create(out).and_then(|mut f| f.write_all(&bytes));
-    written.unwrap_or_else(|e| fail(&e.to_string()));
+    let bytes = slicerig::io::ply_points_bytes(&points);
+    std::fs::write(out, bytes).unwrap_or_else(|e| fail(&e.to_string()));
     eprintln!("dense_cloud: wrote {} points to {out}", points.len());
 }

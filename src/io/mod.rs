@@ -36,6 +36,7 @@ pub fn read_gltf_clip(path: &Path, clip: Option<&str>) -> Result<crate::motion::
     gltf::parse_clip(&bytes, path.parent(), clip, name)
         .map_err(|msg| Error::bad_input(path, format!("cannot read a clip from it: {msg}")))
 }
+pub use ply::points_bytes as ply_points_bytes;
 pub use sample::{sample_surface, subsample};
 
 use std::path::Path;

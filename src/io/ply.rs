@@ -13,6 +13,24 @@ use body::{read_ascii, read_binary};
 
 type Res<T> = std::result::Result<T, String>;
 
+/// A point cloud as a binary little-endian PLY (x, y, z as floats), the form this reader
+/// takes fastest; for making big test inputs.
+pub fn points_bytes(points: &[glam::Vec3]) -> Vec<u8> {
+    let mut out = format!(
+        "ply\nformat binary_little_endian 1.0\nelement vertex {}\n\
+         property float x\nproperty float y\nproperty float z\nend_header\n",
+        points.len()
+    )
+    .into_bytes();
+    out.reserve(points.len() * 12);
+    for p in points {
+        for v in p.to_array() {
+            out.extend_from_slice(&v.to_le_bytes());
+        }
+    }
+    out
+}
+
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Scalar {
     I8,
