@@ -178,32 +178,28 @@ pub(super) fn cluster(
             })
             .collect()
     };
-    // Points sorted by (key, index): one sort of the pairs, which also counts the
-    // distinct keys; a second only when the cell size has to be corrected.
-    let sorted = |keys: Vec<u64>| -> (Vec<(u64, u32)>, usize) {
-        let mut pairs: Vec<(u64, u32)> = keys.into_iter().zip(0..n as u32).collect();
-        pairs.par_sort_unstable();
-        let distinct = (1 + pairs.windows(2).filter(|w| w[0].0 != w[1].0).count()).min(n);
-        (pairs, distinct)
-    };
-    let (mut pairs, distinct) = sorted(keys_for(cell));
-    let ratio = (distinct as f32 / target.max(1) as f32).sqrt();
+    let (mut ids, mut uniq) = first_seen_ids(&keys_for(cell));
+    let ratio = (uniq.len() as f32 / target.max(1) as f32).sqrt();
     if !(0.85..=1.2).contains(&ratio) && ratio > 0.0 {
         cell = (cell * ratio).max(extent / 500_000.0);
-        pairs = sorted(keys_for(cell)).0;
+        (ids, uniq) = first_seen_ids(&keys_for(cell));
+    }
+    // Clusters numbered in key order, each point's added in index order.
+    let mut by_key: Vec<u32> = (0..uniq.len() as u32).collect();
+    by_key.sort_unstable_by_key(|&u| uniq[u as usize]);
+    let mut rank = vec![0u32; uniq.len()];
+    for (r, &u) in by_key.iter().enumerate() {
+        rank[u as usize] = r as u32;
     }
     let mut owner = vec![0u32; n];
-    let mut pos: Vec<Vec3> = Vec::new();
-    let mut counts: Vec<(u32, u32)> = Vec::new(); // (points, visible points)
-    let mut bone_of: Vec<u16> = Vec::new();
-    for (k, &(key, i)) in pairs.iter().enumerate() {
-        let i = i as usize;
-        if k == 0 || pairs[k - 1].0 != key {
-            pos.push(Vec3::ZERO);
-            counts.push((0, 0));
-            bone_of.push(near[i].bone);
+    let mut pos = vec![Vec3::ZERO; uniq.len()];
+    let mut counts = vec![(0u32, 0u32); uniq.len()]; // (points, visible points)
+    let mut bone_of = vec![0u16; uniq.len()];
+    for (i, &id) in ids.iter().enumerate() {
+        let c = rank[id as usize] as usize;
+        if counts[c].0 == 0 {
+            bone_of[c] = near[i].bone;
         }
-        let c = pos.len() - 1;
         owner[i] = c as u32;
         pos[c] += points[i];
         counts[c].0 += 1;
@@ -225,6 +221,49 @@ pub(super) fn cluster(
         near,
         cell,
     }
+}
+
+/// Per key a dense id, numbered in first-seen order, and the distinct keys in that order:
+/// an open-addressing table, which groups a million points' keys several times faster
+/// than sorting them.
+fn first_seen_ids(keys: &[u64]) -> (Vec<u32>, Vec<u64>) {
+    const EMPTY: u32 = u32::MAX;
+    let slot = |k: u64, bits: u32| (k.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> (64 - bits)) as usize;
+    let mut bits = 10u32;
+    let mut table = vec![EMPTY; 1 << bits];
+    let mut uniq: Vec<u64> = Vec::new();
+    let mut ids = Vec::with_capacity(keys.len());
+    for &k in keys {
+        // At most half full, so probes stay short.
+        if 2 * (uniq.len() + 1) > table.len() {
+            bits += 1;
+            table = vec![EMPTY; 1 << bits];
+            for (id, &u) in uniq.iter().enumerate() {
+                let mut h = slot(u, bits);
+                while table[h] != EMPTY {
+                    h = (h + 1) & (table.len() - 1);
+                }
+                table[h] = id as u32;
+            }
+        }
+        let mut h = slot(k, bits);
+        loop {
+            match table[h] {
+                EMPTY => {
+                    table[h] = uniq.len() as u32;
+                    ids.push(uniq.len() as u32);
+                    uniq.push(k);
+                    break;
+                }
+                e if uniq[e as usize] == k => {
+                    ids.push(e);
+                    break;
+                }
+                _ => h = (h + 1) & (table.len() - 1),
+            }
+        }
+    }
+    (ids, uniq)
 }
 
 /// Graph Laplacian weights for the links (i < j or not, repeats allowed) between nodes,
@@ -465,6 +504,22 @@ fn vertex_normals(pos: &[Vec3], tris: impl Iterator<Item = [u32; 3]>) -> Vec<Vec
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn first_seen_ids_number_distinct_keys_in_order() {
+        let keys: Vec<u64> = (0..5000u64)
+            .map(|i| (i * 7919) % 1237 * 0x1_0000_0001)
+            .collect();
+        let (ids, uniq) = first_seen_ids(&keys);
+        assert_eq!(uniq.len(), 1237);
+        for (k, &id) in keys.iter().zip(&ids) {
+            assert_eq!(uniq[id as usize], *k);
+        }
+        // First seen first.
+        let mut seen = std::collections::HashSet::new();
+        let order: Vec<u64> = keys.iter().copied().filter(|k| seen.insert(*k)).collect();
+        assert_eq!(order, uniq);
+    }
 
     #[test]
     fn knn_links_points_that_share_coordinates() {
