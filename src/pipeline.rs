@@ -13,6 +13,7 @@ use crate::skeleton::seams::{self, Seam, SurfaceGraph};
 use crate::skeleton::{self, SkeletonParams, SkeletonResult};
 use crate::surface;
 use glam::{Mat3, Mat4, Vec3};
+use rayon::prelude::*;
 use std::path::Path;
 use std::time::Instant;
 
@@ -528,10 +529,10 @@ fn with_scene<T>(
     } = posed;
     let (r, scale, origin, offset) = output_transform(out, opts.frame);
     let map = |p: Vec3| r * (p - origin) * scale + offset;
-    let mut geometry = geometry.clone();
-    for p in &mut geometry.positions {
-        *p = map(*p);
-    }
+    let geometry = Geometry {
+        positions: geometry.positions.par_iter().map(|&p| map(p)).collect(),
+        triangles: geometry.triangles.clone(),
+    };
     let front_out = (r * out.rig.front).normalize_or(Vec3::Z);
     let joints: Vec<ExportJoint> = rig
         .joints

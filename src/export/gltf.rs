@@ -214,14 +214,16 @@ fn skin_attributes(
         )));
     };
     let view = bin.view_with(Some(Target::ArrayBuffer), |data| {
-        for (ids, _) in &cleaned {
-            for &id in ids {
-                if narrow {
-                    data.push(id as u8);
-                } else {
-                    data.extend_from_slice(&id.to_le_bytes());
+        if narrow {
+            push_each(data, &cleaned, |(ids, _)| ids.map(|id| id as u8));
+        } else {
+            push_each(data, &cleaned, |(ids, _)| {
+                let mut b = [0u8; 8];
+                for (chunk, id) in b.chunks_exact_mut(2).zip(ids) {
+                    chunk.copy_from_slice(&id.to_le_bytes());
                 }
-            }
+                b
+            });
         }
     });
     let component = if narrow {
@@ -234,11 +236,13 @@ fn skin_attributes(
         root.push(accessor(view, vertex_count, component, Type::Vec4, None)),
     );
     let view = bin.view_with(Some(Target::ArrayBuffer), |data| {
-        for (_, ws) in &cleaned {
-            for w in ws {
-                data.extend_from_slice(&w.to_le_bytes());
+        push_each(data, &cleaned, |(_, ws)| {
+            let mut b = [0u8; 16];
+            for (chunk, w) in b.chunks_exact_mut(4).zip(ws) {
+                chunk.copy_from_slice(&w.to_le_bytes());
             }
-        }
+            b
+        });
     });
     attributes.insert(
         Valid(json::mesh::Semantic::Weights(0)),
@@ -648,12 +652,31 @@ pub(super) fn vec3_bytes(v: &[Vec3]) -> Vec<u8> {
 
 /// Appends the vectors as little-endian f32 triples.
 fn push_vec3(out: &mut Vec<u8>, v: &[Vec3]) {
-    out.reserve(v.len() * 12);
-    for p in v {
-        for x in p.to_array() {
-            out.extend_from_slice(&x.to_le_bytes());
+    push_each(out, v, |p| {
+        let mut b = [0u8; 12];
+        for (chunk, x) in b.chunks_exact_mut(4).zip(p.to_array()) {
+            chunk.copy_from_slice(&x.to_le_bytes());
         }
-    }
+        b
+    });
+}
+
+/// Appends `bytes(item)` for every item, the items converted in parallel.
+fn push_each<T: Sync, const N: usize>(
+    out: &mut Vec<u8>,
+    items: &[T],
+    bytes: impl Fn(&T) -> [u8; N] + Sync,
+) {
+    let start = out.len();
+    out.resize(start + items.len() * N, 0);
+    out[start..]
+        .par_chunks_mut(N * 4096)
+        .zip(items.par_chunks(4096))
+        .for_each(|(dst, src)| {
+            for (d, item) in dst.chunks_exact_mut(N).zip(src) {
+                d.copy_from_slice(&bytes(item));
+            }
+        });
 }
 
 /// A JSON number holding exactly the f32 value (so min/max match the stored data bit for bit).
