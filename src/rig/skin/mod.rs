@@ -1,8 +1,9 @@
 //! Skin weights. In: the scan's [`Geometry`] and its [`Rig`]; out: [`Weights`], up to four
 //! (joint, weight) per vertex. The steps, one file each: `bones` (each bone's territory and
 //! the body-part rules) → `visibility` (each point's nearest visible bone) → `domain` (the
-//! graph the heat is solved on: the mesh's vertices or a proxy) → `heat` (the solve) →
-//! `transfer` (node weights to the input's vertices, pruned and normalised).
+//! graph the heat is solved on: the mesh's vertices or a proxy) → `heat` (the solve, its
+//! coarser levels) and `cg` (the conjugate gradients, all bones at once) → `transfer`
+//! (node weights to the input's vertices, pruned and normalised).
 //!
 //! Skin weights by bone heat (Baran & Popović 2007): for every bone j, the equilibrium
 //! of heat diffusing over the surface while each point is warmed by its nearest visible
@@ -16,7 +17,8 @@
 //!   and nearest visible bone (about [`PROXY_TARGET`] nodes), linked by the mesh's edges
 //!   or, for a cloud, by its k nearest neighbours (kiddo), with a graph Laplacian. Each
 //!   vertex then takes the inverse-distance blend of its own node and that node's
-//!   neighbours.
+//!   neighbours. A cloud of over 300,000 points (`visibility::DENSE_CLOUD`) takes its points'
+//!   nearest visible bones once per visibility cell, at the mean of the cell's points.
 //! - Bones as territories. A bone's territory is its segment, except that the head's
 //!   starts down the neck, the neck's a little below its joint and the foot's up the
 //!   shin ([`bones::boundary_shift`]), the pelvis reaches out to the hip joints, and tilted
