@@ -129,6 +129,43 @@ fn segment(b: Bone) -> &'static str {
     }
 }
 
+/// The share of the points of the rig of `cloud` (a cloud of the shared case `case`)
+/// whose strongest joint is the artists' segment of the nearest mesh vertex.
+fn segment_share(dir: &std::path::Path, case: &str, cloud: &std::path::Path) -> f32 {
+    let mesh = load(&dir.join(format!("{case}.obj")));
+    let labels: Vec<String> = std::fs::read_to_string(dir.join(format!("{case}.segments.txt")))
+        .expect("segments")
+        .split_whitespace()
+        .map(|s| {
+            if s.ends_with("Shoulder") {
+                "spine".to_string()
+            } else {
+                s.to_string()
+            }
+        })
+        .collect();
+    let mut tree: kiddo::KdTree<f32, 3> = kiddo::KdTree::new();
+    for (i, p) in mesh.positions.iter().enumerate() {
+        tree.add(&p.to_array(), i as u64);
+    }
+    let out = rig_file(cloud, &options()).expect("rig");
+    let mut right = 0usize;
+    for (p, w) in out.geometry.positions.iter().zip(&out.weights) {
+        let nearest = tree
+            .nearest_one::<kiddo::SquaredEuclidean>(&p.to_array())
+            .item as usize;
+        let j = w
+            .iter()
+            .max_by(|a, b| a.1.total_cmp(&b.1))
+            .map(|x| x.0 as usize)
+            .unwrap_or(0);
+        if segment(out.rig.joints[j].bone) == labels[nearest] {
+            right += 1;
+        }
+    }
+    right as f32 / out.weights.len() as f32
+}
+
 #[test]
 fn dense_clouds_are_weighted_by_body_segment() {
     let Some(dir) = shared_cases() else {
@@ -137,38 +174,7 @@ fn dense_clouds_are_weighted_by_body_segment() {
     };
     let mut shares = Vec::new();
     for case in ["male_apose", "female_walk", "heavy_crouch", "neutral_tpose"] {
-        let mesh = load(&dir.join(format!("{case}.obj")));
-        let labels: Vec<String> = std::fs::read_to_string(dir.join(format!("{case}.segments.txt")))
-            .expect("segments")
-            .split_whitespace()
-            .map(|s| {
-                if s.ends_with("Shoulder") {
-                    "spine".to_string()
-                } else {
-                    s.to_string()
-                }
-            })
-            .collect();
-        let mut tree: kiddo::KdTree<f32, 3> = kiddo::KdTree::new();
-        for (i, p) in mesh.positions.iter().enumerate() {
-            tree.add(&p.to_array(), i as u64);
-        }
-        let out = rig_file(&dir.join(format!("{case}.ply")), &options()).expect("rig");
-        let mut right = 0usize;
-        for (p, w) in out.geometry.positions.iter().zip(&out.weights) {
-            let nearest = tree
-                .nearest_one::<kiddo::SquaredEuclidean>(&p.to_array())
-                .item as usize;
-            let j = w
-                .iter()
-                .max_by(|a, b| a.1.total_cmp(&b.1))
-                .map(|x| x.0 as usize)
-                .unwrap_or(0);
-            if segment(out.rig.joints[j].bone) == labels[nearest] {
-                right += 1;
-            }
-        }
-        let share = right as f32 / out.weights.len() as f32;
+        let share = segment_share(&dir, case, &dir.join(format!("{case}.ply")));
         eprintln!(
             "{case}: {:.1} % of cloud points on the right segment",
             share * 100.0
@@ -178,4 +184,26 @@ fn dense_clouds_are_weighted_by_body_segment() {
     shares.sort_by(f32::total_cmp);
     let median = 0.5 * (shares[1] + shares[2]);
     assert!(median >= 0.85, "median {:.1} %", median * 100.0);
+}
+
+/// Over `--max-points` and the dense-cloud limit (300,000 each): the skeleton is read
+/// from a subsample and the territories cell by cell, and every point is still weighted
+/// by its body segment.
+#[test]
+fn a_huge_cloud_is_subsampled_for_the_skeleton_and_weighted_everywhere() {
+    let Some(dir) = shared_cases() else {
+        eprintln!("../shared is absent: skipped");
+        return;
+    };
+    let mesh = load(&dir.join("neutral_apose.obj"));
+    let pts = slicerig::io::sample_surface(&mesh, 400_000, 3);
+    let path = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("huge_cloud.ply");
+    std::fs::write(&path, slicerig::io::ply_points_bytes(&pts)).expect("write the cloud");
+    let share = segment_share(&dir, "neutral_apose", &path);
+    let _ = std::fs::remove_file(&path);
+    eprintln!(
+        "{:.1} % of 400,000 points on the right segment",
+        share * 100.0
+    );
+    assert!(share >= 0.9, "{:.1} %", share * 100.0);
 }
