@@ -1,8 +1,9 @@
 //! Skin weights. In: the scan's [`Geometry`] and its [`Rig`]; out: [`Weights`], up to four
 //! (joint, weight) per vertex. The steps, one file each: `bones` (each bone's territory and
 //! the body-part rules) → `visibility` (each point's nearest visible bone) → `domain` (the
-//! graph the heat is solved on: the mesh's vertices or a proxy) → `heat` (the solve) →
-//! `transfer` (node weights to the input's vertices, pruned and normalised).
+//! graph the heat is solved on: the mesh's vertices or a proxy) → `heat` (the solve, its
+//! coarser levels) and `cg` (the conjugate gradients, all bones at once) → `transfer`
+//! (node weights to the input's vertices, pruned and normalised).
 //!
 //! Skin weights by bone heat (Baran & Popović 2007): for every bone j, the equilibrium
 //! of heat diffusing over the surface while each point is warmed by its nearest visible
@@ -16,7 +17,8 @@
 //!   and nearest visible bone (about [`PROXY_TARGET`] nodes), linked by the mesh's edges
 //!   or, for a cloud, by its k nearest neighbours (kiddo), with a graph Laplacian. Each
 //!   vertex then takes the inverse-distance blend of its own node and that node's
-//!   neighbours.
+//!   neighbours. A cloud of over 300,000 points (`visibility::DENSE_CLOUD`) takes its points'
+//!   nearest visible bones once per visibility cell, at the mean of the cell's points.
 //! - Bones as territories. A bone's territory is its segment, except that the head's
 //!   starts down the neck, the neck's a little below its joint and the foot's up the
 //!   shin ([`bones::boundary_shift`]), the pelvis reaches out to the hip joints, and tilted
@@ -49,6 +51,7 @@
 //!   are dropped and the rest normalised to 1.
 
 mod bones;
+mod cg;
 mod domain;
 mod heat;
 mod transfer;
@@ -99,6 +102,19 @@ fn bounds(points: &[Vec3]) -> (Vec3, Vec3) {
 /// four joints (indices into `rig.joints`) with weights summing to 1. A rig without
 /// joints gives all-zero weights.
 pub fn skin_weights(geometry: &Geometry, rig: &Rig) -> Weights {
+    skin_weights_timed(geometry, rig).0
+}
+
+/// [`skin_weights`] with the seconds each of its steps took, in running order (the voxel
+/// solid, the bone territories and the graph, the heat solve, the transfer to the
+/// vertices).
+pub fn skin_weights_timed(geometry: &Geometry, rig: &Rig) -> (Weights, Vec<(&'static str, f64)>) {
+    let mut clock = std::time::Instant::now();
+    let mut timings = Vec::with_capacity(4);
+    let mut lap = |name: &'static str| {
+        timings.push((name, clock.elapsed().as_secs_f64()));
+        clock = std::time::Instant::now();
+    };
     let n = geometry.positions.len();
     let (lo, hi) = bounds(&geometry.positions);
     let height = if rig.height.is_finite() && rig.height > 0.0 {
@@ -109,16 +125,21 @@ pub fn skin_weights(geometry: &Geometry, rig: &Rig) -> Weights {
     let bones = Bones::new(rig, height);
     let m = bones.len();
     if m == 0 || n == 0 {
-        return vec![[(0, 0.0); 4]; n];
+        return (vec![[(0, 0.0); 4]; n], Vec::new());
     }
     let solid = Solid::new(geometry, height);
+    lap("voxel solid");
     let domain = if geometry.is_mesh() && n <= DIRECT_LIMIT {
         mesh_domain(geometry, &bones, &solid, height)
     } else {
         proxy_domain(geometry, &bones, &solid, height)
     };
+    lap("bone territories and graph");
     let node_weights = solve(&domain.level, &bones, height, 0);
-    transfer(geometry, &domain, &bones, &node_weights)
+    lap("heat solve");
+    let weights = transfer(geometry, &domain, &bones, &node_weights);
+    lap("to the vertices");
+    (weights, timings)
 }
 
 #[cfg(test)]
