@@ -379,11 +379,13 @@ pub fn rig_file(path: &Path, opts: &RigOptions) -> Result<RigOutput> {
     let mut surface_from = None;
     let (geometry, appearance) = if !geometry.is_mesh() && opts.surface == SurfaceMode::Mesh {
         let t = Instant::now();
-        let built = surface::reconstruct(
-            &geometry.positions,
-            appearance.colors.as_deref(),
-            &r.skeleton.stages,
-        );
+        // Fitted to the points the skeleton was sliced from (a huge cloud's subsample,
+        // dense enough for a surface at the grid's scale), coloured from every point.
+        let colours = appearance
+            .colors
+            .as_deref()
+            .map(|c| (geometry.positions.as_slice(), c));
+        let built = surface::reconstruct(&r.slicing_points, colours, &r.skeleton.stages);
         timings.push((
             "surface from the points".to_string(),
             t.elapsed().as_secs_f64(),

@@ -43,11 +43,11 @@ const NEAREST: std::num::NonZeroUsize = match std::num::NonZeroUsize::new(8) {
 };
 
 /// The closed surface of the body whose skeleton stages are `stages`, fitted to
-/// `points` (input frame) and coloured from `colors` (one per point), if given.
-/// `None` when the solid has no boundary to follow.
+/// `points` (input frame) and coloured, if `colored` is given, from those points and
+/// their colours (one each; input frame). `None` when the solid has no boundary.
 pub fn reconstruct(
     points: &[Vec3],
-    colors: Option<&[[f32; 4]]>,
+    colored: Option<(&[Vec3], &[[f32; 4]])>,
     stages: &Stages,
 ) -> Option<Surface> {
     // The body as the skeleton saw it: its depth is of the whole body (before a peel)
@@ -107,7 +107,16 @@ pub fn reconstruct(
         .collect();
     span_holes(&mut positions, &rings, &pulled);
     taubin(&mut positions, &rings, 2);
-    let colors = colors.map(|c| vertex_colors(&positions, &tree, c));
+    let colors = colored.map(|(pts, c)| {
+        let coords: Vec<[f32; 3]> = stages
+            .frame
+            .points_to_local(pts)
+            .iter()
+            .map(|p| p.to_array())
+            .collect();
+        let tree: ImmutableKdTree<f32, 3> = ImmutableKdTree::new_from_slice(&coords);
+        vertex_colors(&positions, &tree, c)
+    });
     let positions = positions
         .iter()
         .map(|&p| stages.frame.to_input(p))
