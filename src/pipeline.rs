@@ -375,37 +375,19 @@ pub fn rig_file(path: &Path, opts: &RigOptions) -> Result<RigOutput> {
     let read = t.elapsed().as_secs_f64();
     let r = rig_of(path, &geometry, opts)?;
     let mut timings = vec![("read".to_string(), read)];
-    timings.extend(r.timings);
-    let mut surface_from = None;
-    let (geometry, appearance) = if !geometry.is_mesh() && opts.surface == SurfaceMode::Mesh {
-        let t = Instant::now();
-        // Fitted to the points the skeleton was sliced from (a huge cloud's subsample,
-        // dense enough for a surface at the grid's scale), coloured from every point.
-        let colours = appearance
-            .colors
-            .as_deref()
-            .map(|c| (geometry.positions.as_slice(), c));
-        let built = surface::reconstruct(&r.slicing_points, colours, &r.skeleton.stages);
-        timings.push((
-            "surface from the points".to_string(),
-            t.elapsed().as_secs_f64(),
-        ));
-        match built {
-            Some(s) => {
-                surface_from = Some(geometry.positions.len());
-                (
-                    s.geometry,
-                    Appearance {
-                        colors: s.colors,
-                        ..appearance
-                    },
-                )
-            }
-            None => (geometry, appearance),
-        }
-    } else {
-        (geometry, appearance)
-    };
+    timings.extend(r.timings.iter().cloned());
+    let (geometry, appearance, surface_from) =
+        if !geometry.is_mesh() && opts.surface == SurfaceMode::Mesh {
+            let t = Instant::now();
+            let built = surface_over(geometry, appearance, &r);
+            timings.push((
+                "surface from the points".to_string(),
+                t.elapsed().as_secs_f64(),
+            ));
+            built
+        } else {
+            (geometry, appearance, None)
+        };
     let (weights, skin_steps) = skin::skin_weights_timed(&geometry, &r.rig);
     timings.extend(
         skin_steps
@@ -423,6 +405,32 @@ pub fn rig_file(path: &Path, opts: &RigOptions) -> Result<RigOutput> {
         weights,
         surface_from,
     })
+}
+
+/// A cloud's closed surface ([`surface`]) in place of its points, with the number of
+/// points it was built over; the cloud itself when no surface comes out. Fitted to the
+/// points the skeleton was sliced from (a huge cloud's subsample, dense enough for a
+/// surface at the grid's scale), coloured from every point.
+fn surface_over(
+    cloud: Geometry,
+    look: Appearance,
+    r: &Rigged,
+) -> (Geometry, Appearance, Option<usize>) {
+    let colours = look
+        .colors
+        .as_deref()
+        .map(|c| (cloud.positions.as_slice(), c));
+    match surface::reconstruct(&r.slicing_points, colours, &r.skeleton.stages) {
+        Some(s) => (
+            s.geometry,
+            Appearance {
+                colors: s.colors,
+                ..look
+            },
+            Some(cloud.positions.len()),
+        ),
+        None => (cloud, look, None),
+    }
 }
 
 /// The map from the input frame to the output frame: p ↦ scale · R (p − origin) + offset.
