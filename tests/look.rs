@@ -174,8 +174,8 @@ fn a_coloured_ply_gives_color_0() {
     let _ = std::fs::remove_dir_all(&d);
 }
 
-/// The sample scan written as a PLY cloud with `colour(i)` for point i, in `d`.
-fn coloured_sample_cloud(d: &Path, colour: impl Fn(usize) -> [u8; 3]) -> std::path::PathBuf {
+/// The sample scan's points: its binary PLY body, 12 bytes (x, y, z as f32) each.
+fn sample_scan_points() -> Vec<[u8; 12]> {
     let scan = std::fs::read(samples().join("scan.ply")).expect("sample scan");
     let end = b"end_header\n";
     let body = scan
@@ -183,7 +183,15 @@ fn coloured_sample_cloud(d: &Path, colour: impl Fn(usize) -> [u8; 3]) -> std::pa
         .position(|w| w == end)
         .expect("header")
         + end.len();
-    let points: Vec<&[u8]> = scan[body..].chunks_exact(12).collect();
+    scan[body..]
+        .chunks_exact(12)
+        .map(|c| c.try_into().expect("12 bytes"))
+        .collect()
+}
+
+/// The sample scan written as a PLY cloud with `colour(i)` for point i, in `d`.
+fn coloured_sample_cloud(d: &Path, colour: impl Fn(usize) -> [u8; 3]) -> std::path::PathBuf {
+    let points = sample_scan_points();
     let mut cloud = format!(
         "ply\nformat binary_little_endian 1.0\nelement vertex {}\nproperty float x\n\
          property float y\nproperty float z\nproperty uchar r\nproperty uchar g\n\
@@ -206,15 +214,8 @@ fn coloured_sample_cloud(d: &Path, colour: impl Fn(usize) -> [u8; 3]) -> std::pa
 #[test]
 fn a_coloured_cloud_gives_a_coloured_surface() {
     let d = tmpdir("surface");
-    let scan = std::fs::read(samples().join("scan.ply")).expect("sample scan");
-    let end = b"end_header\n";
-    let body = scan
-        .windows(end.len())
-        .position(|w| w == end)
-        .expect("header")
-        + end.len();
-    let heights: Vec<f32> = scan[body..]
-        .chunks_exact(12)
+    let heights: Vec<f32> = sample_scan_points()
+        .iter()
         .map(|p| f32::from_le_bytes([p[4], p[5], p[6], p[7]]))
         .collect();
     let (lo, hi) = heights

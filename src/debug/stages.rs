@@ -231,6 +231,15 @@ fn sides(sk: &CurveSkeleton, pair: &[Chain; 2], up: Vec3, front: Vec3) -> [Side;
     }
 }
 
+/// A scene titled `title` holding a preview of `points` in one colour.
+fn over_points(title: String, points: &[Vec3], colour: Rgb) -> Scene {
+    Scene {
+        title,
+        points: preview(points).into_iter().map(|p| (p, colour)).collect(),
+        ..Default::default()
+    }
+}
+
 /// Writes 05_rig.png: the joints and bones with their names, the person's left and
 /// right in their colours.
 pub fn write_rig(
@@ -240,15 +249,8 @@ pub fn write_rig(
     naming: &crate::rig::Naming,
 ) -> std::io::Result<()> {
     std::fs::create_dir_all(dir)?;
-    let mut s = Scene {
-        title: "rig".into(),
-        legend: side_legend(true),
-        ..Default::default()
-    };
-    s.points = preview(points)
-        .into_iter()
-        .map(|p| (p, [200, 200, 200]))
-        .collect();
+    let mut s = over_points("rig".into(), points, [200, 200, 200]);
+    s.legend = side_legend(true);
     for j in &rig.joints {
         let c = bone_colour(j.bone);
         s.lines.push((j.position, j.tail, c));
@@ -267,18 +269,12 @@ pub fn write_surface(
     rig: &crate::rig::Rig,
 ) -> std::io::Result<()> {
     std::fs::create_dir_all(dir)?;
-    let mut s = Scene {
-        title: format!(
-            "surface: {} triangles over {} points",
-            surface.triangles.len(),
-            points.len()
-        ),
-        ..Default::default()
-    };
-    s.points = preview(points)
-        .into_iter()
-        .map(|p| (p, [150, 150, 150]))
-        .collect();
+    let title = format!(
+        "surface: {} triangles over {} points",
+        surface.triangles.len(),
+        points.len()
+    );
+    let mut s = over_points(title, points, [150, 150, 150]);
     const EDGE: Rgb = [40, 90, 200];
     // A third of the triangles' edges: enough to see the surface, and the points
     // between them.
