@@ -552,7 +552,9 @@ fn every_debug_picture_of_every_scan_has_one_size() {
             .map(|e| e.expect("entry").file_name())
             .collect();
         names.sort();
-        assert_eq!(names.len(), 7, "{input}: {names:?}");
+        // A cloud's output also has the surface built over it (07_surface.png).
+        let want = if input.ends_with(".ply") { 8 } else { 7 };
+        assert_eq!(names.len(), want, "{input}: {names:?}");
         for n in names {
             sizes.push((input, n.clone(), png_size(&dbg.join(n))));
         }
