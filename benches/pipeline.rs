@@ -133,6 +133,7 @@ fn main() {
         front: None,
         allow_doubtful: false,
         surface: SurfaceMode::Points,
+        faces: None,
     };
     let (t, _) = best_of(5, || {
         pipeline::rig_file(&root.join("samples/mesh.obj"), &opts).expect("rig")

@@ -151,6 +151,8 @@ pub struct RigOptions {
     /// What a point cloud's output is skinned on: a closed mesh built from it, or its
     /// own points. Mesh inputs keep their own vertices either way.
     pub surface: SurfaceMode,
+    /// At most this many triangles in a surface built over a cloud.
+    pub faces: Option<usize>,
 }
 
 /// The skinned surface of a point cloud's output.
@@ -379,7 +381,7 @@ pub fn rig_file(path: &Path, opts: &RigOptions) -> Result<RigOutput> {
     let (geometry, appearance, surface_from) =
         if !geometry.is_mesh() && opts.surface == SurfaceMode::Mesh {
             let t = Instant::now();
-            let built = surface_over(geometry, appearance, &r);
+            let built = surface_over(geometry, appearance, &r, opts.faces);
             timings.push((
                 "surface from the points".to_string(),
                 t.elapsed().as_secs_f64(),
@@ -415,12 +417,13 @@ fn surface_over(
     cloud: Geometry,
     look: Appearance,
     r: &Rigged,
+    faces: Option<usize>,
 ) -> (Geometry, Appearance, Option<usize>) {
     let colours = look
         .colors
         .as_deref()
         .map(|c| (cloud.positions.as_slice(), c));
-    match surface::reconstruct(&r.slicing_points, colours, &r.skeleton.stages) {
+    match surface::reconstruct(&r.slicing_points, colours, &r.skeleton.stages, faces) {
         Some(s) => (
             s.geometry,
             Appearance {

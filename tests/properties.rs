@@ -369,6 +369,7 @@ fn check(pts: &[Vec3], tag: &str) -> Result<bool, TestCaseError> {
         front: None,
         allow_doubtful: false,
         surface: SurfaceMode::Points,
+        faces: None,
     };
     let rigged = pipeline::rig_file(&path, &opts);
     let _ = std::fs::remove_file(&path);
@@ -464,6 +465,7 @@ fn rigged_right(h: &Human, place: &Placement, tag: &str) -> Result<bool, TestCas
         front: None,
         allow_doubtful: false,
         surface: SurfaceMode::Points,
+        faces: None,
     };
     let rigged = pipeline::rig_of(&path, &slicerig::io::load(&path).expect("load"), &opts);
     let _ = std::fs::remove_file(&path);

@@ -15,6 +15,7 @@ fn options() -> RigOptions {
         front: None,
         allow_doubtful: false,
         surface: SurfaceMode::Points,
+        faces: None,
     }
 }
 

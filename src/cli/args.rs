@@ -35,7 +35,15 @@ pub struct RigArgs {
     /// spans an armpit) and a .bvh (no surface). Mesh inputs keep their own vertices.
     #[arg(long, value_enum, default_value_t = SurfaceArg::Auto)]
     surface: SurfaceArg,
+    /// At most this many triangles in the surface built over a cloud (shortest edges
+    /// collapsed first); 0 keeps every triangle the surface is drawn with.
+    #[arg(long, default_value_t = DEFAULT_FACES)]
+    faces: usize,
 }
+
+/// The surface's default size: enough for a body's shape at a scan's detail, small
+/// enough for a game engine's character.
+const DEFAULT_FACES: usize = 30_000;
 
 #[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
 enum SurfaceArg {
@@ -148,6 +156,7 @@ impl RigArgs {
                 SurfaceArg::Auto | SurfaceArg::Mesh => SurfaceMode::Mesh,
                 SurfaceArg::Points => SurfaceMode::Points,
             },
+            faces: (self.faces > 0).then_some(self.faces),
         })
     }
 }

@@ -22,6 +22,7 @@ pub fn inspect_cmd(input: &Path, json: bool, params: &ParamArgs) -> Result<()> {
         front: None,
         allow_doubtful: true,
         surface: pipeline::SurfaceMode::Points,
+        faces: None,
     };
     let found = pipeline::rig_of(input, &g, &opts);
     if json {

@@ -8,6 +8,7 @@
 //! to the mean of the points around it and smoothed again. Where the skeleton's reading
 //! cut touching limbs apart, its solid is cut, and so is the surface.
 
+pub mod simplify;
 pub mod tets;
 
 use crate::geometry::Geometry;
@@ -44,11 +45,13 @@ const NEAREST: std::num::NonZeroUsize = match std::num::NonZeroUsize::new(8) {
 
 /// The closed surface of the body whose skeleton stages are `stages`, fitted to
 /// `points` (input frame) and coloured, if `colored` is given, from those points and
-/// their colours (one each; input frame). `None` when the solid has no boundary.
+/// their colours (one each; input frame), simplified to at most `faces` triangles if
+/// given. `None` when the solid has no boundary.
 pub fn reconstruct(
     points: &[Vec3],
     colored: Option<(&[Vec3], &[[f32; 4]])>,
     stages: &Stages,
+    faces: Option<usize>,
 ) -> Option<Surface> {
     // The body as the skeleton saw it: its depth is of the whole body (before a peel)
     // and follows any contact cut.
@@ -107,6 +110,10 @@ pub fn reconstruct(
         .collect();
     span_holes(&mut positions, &rings, &pulled);
     taubin(&mut positions, &rings, 2);
+    let (positions, triangles) = match faces {
+        Some(n) if n < iso.triangles.len() => simplify::simplify(&positions, &iso.triangles, n),
+        _ => (positions, iso.triangles),
+    };
     let colors = colored.map(|(pts, c)| {
         let coords: Vec<[f32; 3]> = stages
             .frame
@@ -124,7 +131,7 @@ pub fn reconstruct(
     Some(Surface {
         geometry: Geometry {
             positions,
-            triangles: iso.triangles,
+            triangles,
         },
         colors,
     })
