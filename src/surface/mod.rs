@@ -254,16 +254,8 @@ mod tests {
 
     #[test]
     fn taubin_smooths_a_lattice_ball_without_shrinking_it() {
-        let grid = Grid {
-            origin: Vec3::ZERO,
-            size: 1.0,
-            dims: IVec3::splat(24),
-        };
+        let (grid, _, iso) = tets::lattice_ball(24, 8.0);
         let c = Vec3::splat(12.0);
-        let inside: Vec<bool> = (0..grid.len())
-            .map(|i| (grid.centre(grid.cell(i)) - c).length() <= 8.0)
-            .collect();
-        let iso = tets::iso_surface(&grid, &inside);
         let mut p: Vec<Vec3> = iso
             .crossings
             .iter()

@@ -174,23 +174,13 @@ fn renumber(p: &[Vec3], tris: &[[u32; 3]], alive: &[bool]) -> (Vec<Vec3>, Vec<[u
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::skeleton::voxel::Grid;
     use crate::surface::tets;
-    use glam::IVec3;
     use std::collections::HashMap;
 
     #[test]
     fn a_ball_simplified_to_a_quarter_stays_closed_oriented_and_round() {
-        let grid = Grid {
-            origin: Vec3::ZERO,
-            size: 1.0,
-            dims: IVec3::splat(24),
-        };
+        let (grid, _, iso) = tets::lattice_ball(24, 9.0);
         let c = Vec3::splat(12.0);
-        let inside: Vec<bool> = (0..grid.len())
-            .map(|i| (grid.centre(grid.cell(i)) - c).length() <= 9.0)
-            .collect();
-        let iso = tets::iso_surface(&grid, &inside);
         let p: Vec<Vec3> = iso
             .crossings
             .iter()

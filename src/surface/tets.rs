@@ -125,22 +125,26 @@ fn tet_faces(
     }
 }
 
+/// A ball of radius `r` in the middle of an `n`³ grid of unit cells, and its
+/// iso-surface: the shared test shape of the surface's modules.
+#[cfg(test)]
+pub(crate) fn lattice_ball(n: i32, r: f32) -> (Grid, Vec<bool>, IsoSurface) {
+    let grid = Grid {
+        origin: Vec3::ZERO,
+        size: 1.0,
+        dims: IVec3::splat(n),
+    };
+    let c = Vec3::splat(n as f32 * 0.5);
+    let inside: Vec<bool> = (0..grid.len())
+        .map(|i| (grid.centre(grid.cell(i)) - c).length() <= r)
+        .collect();
+    let iso = iso_surface(&grid, &inside);
+    (grid, inside, iso)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn ball(n: i32, r: f32) -> (Grid, Vec<bool>) {
-        let grid = Grid {
-            origin: Vec3::ZERO,
-            size: 1.0,
-            dims: IVec3::splat(n),
-        };
-        let c = Vec3::splat(n as f32 * 0.5);
-        let inside = (0..grid.len())
-            .map(|i| (grid.centre(grid.cell(i)) - c).length() <= r)
-            .collect();
-        (grid, inside)
-    }
 
     /// Every edge used by exactly two triangles, once in each direction: closed and
     /// consistently wound.
@@ -158,8 +162,7 @@ mod tests {
 
     #[test]
     fn a_ball_gives_a_closed_outward_surface_of_genus_zero() {
-        let (grid, inside) = ball(20, 6.0);
-        let s = iso_surface(&grid, &inside);
+        let (grid, _, s) = lattice_ball(20, 6.0);
         assert!(s.triangles.len() > 100);
         assert!(closed_and_oriented(&s.triangles));
         // Euler characteristic V − E + F = 2 for a sphere.
