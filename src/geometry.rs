@@ -103,6 +103,55 @@ pub fn segment_distance(p: Vec3, a: Vec3, b: Vec3) -> f32 {
     (closest_on_segment(p, a, b) - p).length()
 }
 
+/// Each vertex's neighbours along a mesh's triangle edges, sorted, each once (a
+/// triangle with an index out of range is left out).
+#[derive(Clone, Debug, Default)]
+pub struct VertexRings {
+    /// Neighbours of vertex i: `next[start[i]..start[i + 1]]`.
+    start: Vec<u32>,
+    next: Vec<u32>,
+}
+
+impl VertexRings {
+    pub fn of_mesh(n: usize, triangles: &[[u32; 3]]) -> VertexRings {
+        let mut edges: Vec<(u32, u32)> = Vec::with_capacity(triangles.len() * 6);
+        for t in triangles
+            .iter()
+            .filter(|t| t.iter().all(|&i| (i as usize) < n))
+        {
+            for (i, j) in [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])] {
+                edges.push((i, j));
+                edges.push((j, i));
+            }
+        }
+        edges.sort_unstable();
+        edges.dedup();
+        let mut start = vec![0u32; n + 1];
+        for &(i, _) in &edges {
+            start[i as usize + 1] += 1;
+        }
+        for i in 0..n {
+            start[i + 1] += start[i];
+        }
+        let next = edges.iter().map(|&(_, j)| j).collect();
+        VertexRings { start, next }
+    }
+
+    /// How many vertices.
+    pub fn len(&self) -> usize {
+        self.start.len().saturating_sub(1)
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The neighbours of vertex `i`.
+    pub fn of(&self, i: usize) -> &[u32] {
+        &self.next[self.start[i] as usize..self.start[i + 1] as usize]
+    }
+}
+
 /// A min-heap entry for Dijkstra's search: (distance, node). `BinaryHeap` pops the
 /// smallest distance first (ties by the smaller node).
 #[derive(Copy, Clone, PartialEq)]

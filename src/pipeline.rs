@@ -377,11 +377,17 @@ pub fn rig_file(path: &Path, opts: &RigOptions) -> Result<RigOutput> {
     let read = t.elapsed().as_secs_f64();
     let r = rig_of(path, &geometry, opts)?;
     let mut timings = vec![("read".to_string(), read)];
-    timings.extend(r.timings.iter().cloned());
+    timings.extend(r.timings);
     let (geometry, appearance, surface_from) =
         if !geometry.is_mesh() && opts.surface == SurfaceMode::Mesh {
             let t = Instant::now();
-            let built = surface_over(geometry, appearance, &r, opts.faces);
+            let built = surface_over(
+                geometry,
+                appearance,
+                &r.slicing_points,
+                &r.skeleton,
+                opts.faces,
+            );
             timings.push((
                 "surface from the points".to_string(),
                 t.elapsed().as_secs_f64(),
@@ -416,14 +422,15 @@ pub fn rig_file(path: &Path, opts: &RigOptions) -> Result<RigOutput> {
 fn surface_over(
     cloud: Geometry,
     look: Appearance,
-    r: &Rigged,
+    slicing_points: &[Vec3],
+    skeleton: &SkeletonResult,
     faces: Option<usize>,
 ) -> (Geometry, Appearance, Option<usize>) {
     let colours = look
         .colors
         .as_deref()
         .map(|c| (cloud.positions.as_slice(), c));
-    match surface::reconstruct(&r.slicing_points, colours, &r.skeleton.stages, faces) {
+    match surface::reconstruct(slicing_points, colours, &skeleton.stages, faces) {
         Some(s) => (
             s.geometry,
             Appearance {

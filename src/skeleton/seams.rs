@@ -12,7 +12,7 @@
 //! inequality: |d(l, u) − d(l, v)| ≤ d(u, v) for any landmark l), the landmarks spread
 //! over the surface by farthest-point sampling, so they fall on the extremities first.
 
-use crate::geometry::MinDist;
+use crate::geometry::{MinDist, VertexRings};
 use std::collections::BinaryHeap;
 
 use glam::Vec3;
@@ -27,9 +27,7 @@ pub struct SurfaceGraph {
     pub positions: Vec<Vec3>,
     /// Unit outward normals (zero where unknown).
     pub normals: Vec<Vec3>,
-    /// Neighbours of point i: `next[start[i]..start[i + 1]]`.
-    start: Vec<u32>,
-    next: Vec<u32>,
+    rings: VertexRings,
 }
 
 impl SurfaceGraph {
@@ -38,7 +36,6 @@ impl SurfaceGraph {
     pub fn from_mesh(positions: &[Vec3], triangles: &[[u32; 3]]) -> SurfaceGraph {
         let n = positions.len();
         let mut normals = vec![Vec3::ZERO; n];
-        let mut edges: Vec<(u32, u32)> = Vec::with_capacity(triangles.len() * 6);
         for t in triangles {
             let [a, b, c] = t.map(|i| i as usize);
             if a >= n || b >= n || c >= n {
@@ -48,34 +45,14 @@ impl SurfaceGraph {
             for &i in &[a, b, c] {
                 normals[i] += face;
             }
-            for (i, j) in [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])] {
-                edges.push((i, j));
-                edges.push((j, i));
-            }
         }
         for nrm in &mut normals {
             *nrm = nrm.normalize_or_zero();
         }
-        SurfaceGraph::from_edges(positions.to_vec(), normals, edges)
-    }
-
-    fn from_edges(positions: Vec<Vec3>, normals: Vec<Vec3>, mut edges: Vec<(u32, u32)>) -> Self {
-        edges.sort_unstable();
-        edges.dedup();
-        let n = positions.len();
-        let mut start = vec![0u32; n + 1];
-        for &(i, _) in &edges {
-            start[i as usize + 1] += 1;
-        }
-        for i in 0..n {
-            start[i + 1] += start[i];
-        }
-        let next = edges.iter().map(|&(_, j)| j).collect();
         SurfaceGraph {
-            positions,
+            positions: positions.to_vec(),
             normals,
-            start,
-            next,
+            rings: VertexRings::of_mesh(n, triangles),
         }
     }
 
@@ -88,7 +65,7 @@ impl SurfaceGraph {
     }
 
     fn neighbours(&self, i: usize) -> &[u32] {
-        &self.next[self.start[i] as usize..self.start[i + 1] as usize]
+        self.rings.of(i)
     }
 
     /// Distances along the surface from `source` (infinite where unreachable).

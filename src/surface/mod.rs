@@ -11,7 +11,7 @@
 pub mod simplify;
 pub mod tets;
 
-use crate::geometry::Geometry;
+use crate::geometry::{Geometry, VertexRings};
 use crate::skeleton::voxel::Grid;
 use crate::skeleton::Stages;
 use glam::Vec3;
@@ -64,8 +64,7 @@ pub fn reconstruct(
         return None;
     }
     let local = stages.frame.points_to_local(points);
-    let coords: Vec<[f32; 3]> = local.iter().map(|p| p.to_array()).collect();
-    let tree: ImmutableKdTree<f32, 3> = ImmutableKdTree::new_from_slice(&coords);
+    let tree = kd_tree(&local);
     let nearest = |p: Vec3| {
         tree.nearest_one::<SquaredEuclidean>(&p.to_array())
             .distance
@@ -92,7 +91,7 @@ pub fn reconstruct(
             a.lerp(b, t)
         })
         .collect();
-    let rings = neighbours(positions.len(), &iso.triangles);
+    let rings = VertexRings::of_mesh(positions.len(), &iso.triangles);
     taubin(&mut positions, &rings, 3);
     // Pulled to the mean of the points around it (a vertex over a hole, with fewer
     // than three, keeps its place).
@@ -114,15 +113,14 @@ pub fn reconstruct(
         Some(n) if n < iso.triangles.len() => simplify::simplify(&positions, &iso.triangles, n),
         _ => (positions, iso.triangles),
     };
+    // Coloured from the same points' tree when they are the ones fitted (a cloud within
+    // --max-points), else from a tree of their own.
     let colors = colored.map(|(pts, c)| {
-        let coords: Vec<[f32; 3]> = stages
-            .frame
-            .points_to_local(pts)
-            .iter()
-            .map(|p| p.to_array())
-            .collect();
-        let tree: ImmutableKdTree<f32, 3> = ImmutableKdTree::new_from_slice(&coords);
-        vertex_colors(&positions, &tree, c)
+        if pts == points {
+            vertex_colors(&positions, &tree, c)
+        } else {
+            vertex_colors(&positions, &kd_tree(&stages.frame.points_to_local(pts)), c)
+        }
     });
     let positions = positions
         .iter()
@@ -135,6 +133,12 @@ pub fn reconstruct(
         },
         colors,
     })
+}
+
+/// A k-d tree over `points` (item k is point k).
+fn kd_tree(points: &[Vec3]) -> ImmutableKdTree<f32, 3> {
+    let coords: Vec<[f32; 3]> = points.iter().map(|p| p.to_array()).collect();
+    ImmutableKdTree::new_from_slice(&coords)
 }
 
 /// A lattice `factor` times coarser than `grid` over the same box, each node inside
@@ -187,34 +191,17 @@ fn vertex_colors(
         .collect()
 }
 
-/// Each vertex's neighbours along the triangles' edges.
-fn neighbours(n: usize, triangles: &[[u32; 3]]) -> Vec<Vec<u32>> {
-    let mut rings: Vec<Vec<u32>> = vec![Vec::new(); n];
-    for t in triangles {
-        for k in 0..3 {
-            let (a, b) = (t[k], t[(k + 1) % 3]);
-            rings[a as usize].push(b);
-            rings[b as usize].push(a);
-        }
-    }
-    for r in rings.iter_mut() {
-        r.sort_unstable();
-        r.dedup();
-    }
-    rings
-}
-
 /// Rounds of [`span_holes`]: enough to settle a hole a few lattice steps across.
 const HOLE_ROUNDS: usize = 25;
 
 /// The vertices over a hole of the scan (none pulled to points) settle to the mean of
 /// their neighbours, the pulled ones held: a membrane across the hole instead of the
 /// lattice's steps standing out of the pulled surface around it.
-fn span_holes(positions: &mut [Vec3], rings: &[Vec<u32>], pulled: &[bool]) {
+fn span_holes(positions: &mut [Vec3], rings: &VertexRings, pulled: &[bool]) {
     let free: Vec<usize> = (0..positions.len()).filter(|&i| !pulled[i]).collect();
     for _ in 0..HOLE_ROUNDS {
         for &i in &free {
-            let ring = &rings[i];
+            let ring = rings.of(i);
             if !ring.is_empty() {
                 let mean =
                     ring.iter().map(|&j| positions[j as usize]).sum::<Vec3>() / ring.len() as f32;
@@ -228,13 +215,14 @@ fn span_holes(positions: &mut [Vec3], rings: &[Vec<u32>], pulled: &[bool]) {
 /// `rounds` of Taubin smoothing: a shrinking step towards the neighbours' mean (λ) and
 /// an inflating one away from it (μ), so the surface loses its lattice steps but not
 /// its volume.
-fn taubin(positions: &mut [Vec3], rings: &[Vec<u32>], rounds: usize) {
+fn taubin(positions: &mut [Vec3], rings: &VertexRings, rounds: usize) {
     const LAMBDA: f32 = 0.5;
     const MU: f32 = -0.53;
     let mut next = positions.to_vec();
     for _ in 0..rounds {
         for step in [LAMBDA, MU] {
-            for (i, ring) in rings.iter().enumerate() {
+            for i in 0..rings.len() {
+                let ring = rings.of(i);
                 if ring.is_empty() {
                     continue;
                 }
@@ -271,7 +259,7 @@ mod tests {
             (mean, var.sqrt())
         };
         let (r0, s0) = spread(&p);
-        let rings = neighbours(p.len(), &iso.triangles);
+        let rings = VertexRings::of_mesh(p.len(), &iso.triangles);
         taubin(&mut p, &rings, 3);
         let (r1, s1) = spread(&p);
         assert!(s1 < 0.9 * s0, "lattice steps smoothed: {s0} -> {s1}");
