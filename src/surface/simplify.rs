@@ -70,7 +70,7 @@ pub fn simplify(
             continue;
         };
         // b goes into a: its triangles take a, the two across the edge vanish.
-        for &f in &faces_of[bi].clone() {
+        for &f in &std::mem::take(&mut faces_of[bi]) {
             let f = f as usize;
             if !alive[f] {
                 continue;
@@ -88,7 +88,6 @@ pub fn simplify(
             faces_of[ai].push(f as u32);
         }
         gone[bi] = true;
-        faces_of[bi].clear();
         faces_of[ai].retain(|&f| alive[f as usize]);
         p[ai] = mid;
         for n in neighbours(&tris, &faces_of[ai], a) {
