@@ -195,39 +195,14 @@ pub fn body_frame(
     let flat = |f: Vec3, u: Vec3| (f - u * f.dot(u)).normalize_or(u.any_orthonormal_vector());
     let mut u = up.unwrap_or(sk.up).normalize_or(sk.up);
     let mut f = flat(front.unwrap_or(sk.front), u);
-    let head_top = |u: Vec3| {
-        let sk = &sk.skeleton;
-        let tip = sk
-            .head
-            .nodes
-            .last()
-            .map(|&i| sk.nodes[i].position)
-            .unwrap_or(Vec3::ZERO);
-        let r = sk
-            .head
-            .nodes
-            .iter()
-            .map(|&i| sk.nodes[i].radius)
-            .fold(0.0f32, f32::max)
-            * 2.0;
-        let floor = points
-            .iter()
-            .map(|p| p.dot(u))
-            .fold(f32::INFINITY, f32::min);
-        let top = points
-            .iter()
-            .filter(|p| (**p - tip).length() < r)
-            .map(|p| p.dot(u))
-            .fold(tip.dot(u), f32::max);
-        top - floor
-    };
-    let mut h = rig::stature(&sk.skeleton, head_top(u));
+    let head_top = |u: Vec3| rig::head_top_height(points, &sk.skeleton, u);
+    let mut h = rig::stature(&sk.skeleton, head_top(u), u);
     if up.is_none() {
         let first = rig::build_rig(&sk.skeleton, u, f, h);
         if let Some(better) = rig::rig_up(&first) {
             u = better;
             f = flat(front.unwrap_or(f), u);
-            h = rig::stature(&sk.skeleton, head_top(u));
+            h = rig::stature(&sk.skeleton, head_top(u), u);
         }
     }
     (u, f, h)
@@ -597,6 +572,7 @@ fn with_scene<T>(
             "up": (r * out.rig.up).normalize_or(Vec3::Y).to_array(),
             "front": front_out.to_array(),
             "front_confidence": out.skeleton.front_confidence,
+            "standing_height": out.rig.height * scale,
             "joint_confidence": confidences,
             "self_check": out.check,
             "reading": out.skeleton.reading,
@@ -645,6 +621,7 @@ pub fn rig_json(out: &RigOutput, opts: &RigOptions) -> serde_json::Value {
         "joints": joints,
         "up": (r * out.rig.up).normalize_or(Vec3::Y).to_array(),
         "front": front.to_array(),
+        "standing_height": out.rig.height * scale,
         "self_check": out.check,
         "reading": out.skeleton.reading,
     })

@@ -48,24 +48,6 @@ mod proportion {
     pub const ANKLE_IN: f32 = 0.003;
 }
 
-/// Leg chain length (pelvis junction to toe tip, along the skeleton) over standing
-/// height, and head + torso + leg chain length over standing height: both hold in any
-/// pose, unlike the extent along up (a crouch is shorter, a raised arm taller).
-const LEG_CHAIN: f32 = 0.645;
-const BODY_CHAIN: f32 = 1.14;
-
-/// Standing height from three estimates, robust to pose: the top of the head over the
-/// floor (`head_top_height`, exact when standing), and the leg and body chain lengths
-/// by proportion. The median of the three.
-pub fn stature(sk: &CurveSkeleton, head_top_height: f32) -> f32 {
-    let len = |c: &Chain| chain_polyline(sk, c).length();
-    let leg = 0.5 * (len(&sk.legs[0]) + len(&sk.legs[1]));
-    let body = len(&sk.head) + len(&sk.torso) + leg;
-    let mut e = [head_top_height, leg / LEG_CHAIN, body / BODY_CHAIN];
-    e.sort_by(f32::total_cmp);
-    e[1]
-}
-
 /// The body's up from a rig: from the ankles to the base of the neck, which stays
 /// vertical in standing, walking and crouching poses alike.
 pub fn rig_up(rig: &Rig) -> Option<Vec3> {
@@ -118,7 +100,7 @@ struct Limb {
 }
 
 /// Builds the rig from a curve skeleton. `up` and `front` are unit vectors in the
-/// skeleton's frame; `height` the standing height (see [`stature`]).
+/// skeleton's frame; `height` the standing height (see [`super::stature`]).
 pub fn build_rig(sk: &CurveSkeleton, up: Vec3, front: Vec3, height: f32) -> Rig {
     use proportion as p;
     let f = Frame {

@@ -8,6 +8,7 @@
 //!   reason it is refused.
 //! - [`skin`]: weights by bone heat over the surface, for the skinned mesh.
 //! - [`tpose`]: the rig and its surface reposed into VRM's T-pose by those weights.
+//! - [`stature`]: the standing height the proportions are read with.
 //! - [`joints`] and [`polyline`]: the bones and their names per preset; chains as
 //!   arc-length polylines.
 
@@ -17,11 +18,13 @@ pub mod humanoid;
 pub mod joints;
 pub(crate) mod polyline;
 pub mod skin;
+pub mod stature;
 #[cfg(test)]
 pub(crate) mod stick;
 pub mod tpose;
 
 pub use body_fit::{ankles_above_the_heels, knees_mid_depth, settle_middle_joints};
-pub use humanoid::{build_rig, rig_up, stature};
+pub use humanoid::{build_rig, rig_up};
 pub use joints::{link_parents, Bone, Joint, Naming, Rig};
 pub(crate) use polyline::Polyline;
+pub use stature::{head_top_height, stature};

@@ -6,13 +6,15 @@ use crate::rig::{Bone, Polyline, Rig};
 use crate::skeleton::graph::CurveSkeleton;
 use glam::Vec3;
 
-/// Limbs by the skeleton's own lengths and widths, not the joints placed from them.
-pub(super) fn limb_checks(sk: &CurveSkeleton) -> Vec<Check> {
+/// Limbs by the skeleton's own lengths and widths, not the joints placed from them;
+/// `height` is the standing height the rig was built with.
+pub(super) fn limb_checks(sk: &CurveSkeleton, height: f32) -> Vec<Check> {
     let leg_len = |i: usize| sk.chain_length(&sk.legs[i], sk.tips[3 + i]);
     let [a0, a1] = sk.arm_lengths();
     let (l0, l1) = (leg_len(0), leg_len(1));
     let longer_leg = l0.max(l1).max(f32::MIN_POSITIVE);
     let legs_alike = l0.min(l1) / longer_leg;
+    let shorter_leg = l0.min(l1) / height.max(f32::MIN_POSITIVE);
     let arms_to_legs = a0.max(a1) / longer_leg;
     let shorter_arm = a0.min(a1) / longer_leg;
     // The torso, crotch to neck, is shorter than a leg (0.41–0.90 of the longer leg on
@@ -35,6 +37,21 @@ pub(super) fn limb_checks(sk: &CurveSkeleton) -> Vec<Check> {
             0.65,
             0.9,
             format!("the shorter leg {:.0} % of the longer", 100.0 * legs_alike),
+        ),
+        // A leg runs from the pelvis to the toe tip: 0.60–0.70 of the standing height
+        // standing, 0.52–0.60 through a knee raised or a foot set on the other knee
+        // (the chain cuts the bend). A chain that crosses a folded knee where the calf
+        // presses on the thigh has lost the knee's loop: 0.44–0.45, its knee 17–26 %
+        // of the height off (a foot on the other knee, a short heavy body).
+        at_least(
+            "legs_long_enough",
+            shorter_leg,
+            0.48,
+            0.58,
+            format!(
+                "the shorter leg {:.0} % of the standing height",
+                100.0 * shorter_leg
+            ),
         ),
         at_most(
             "arms_shorter_than_legs",

@@ -14,7 +14,9 @@ use crate::skeleton::voxel::Grid;
 use glam::{IVec3, Vec3};
 
 mod limbs;
+mod reach;
 use limbs::{arms_hang_check, bend_checks, limb_checks};
+use reach::bones_reach_the_body;
 
 /// The body's solid, for inside tests in the input frame.
 #[derive(Clone, Copy)]
@@ -160,10 +162,11 @@ pub fn check_rig(rig: &Rig, ev: &Evidence) -> RigCheck {
     let mut checks = inside_checks(rig, ev);
     checks.extend(side_checks(rig, ev.skeleton));
     checks.extend(spine_checks(rig));
-    checks.extend(limb_checks(ev.skeleton));
+    checks.extend(limb_checks(ev.skeleton, rig.height));
     checks.push(arms_hang_check(ev.skeleton, rig));
     checks.extend(bend_checks(rig));
     checks.extend(ev.user_up.map(|u| head_up_check(rig, u)));
+    checks.push(bones_reach_the_body(rig, &ev.body));
     checks.push(density_check(ev));
     let confidence = checks.iter().map(|c| c.score).fold(1.0f32, f32::min);
     RigCheck { checks, confidence }
@@ -468,7 +471,7 @@ mod tests {
         let v = Vec3::new;
         let reach = |arm: &[Vec3]| {
             let sk = crate::rig::stick::stick_skeleton(arm);
-            limb_checks(&sk)
+            limb_checks(&sk, 1.8)
                 .into_iter()
                 .find(|c| c.name == "arms_reach_the_hands")
                 .map(|c| (c.passed, c.value))
@@ -479,6 +482,27 @@ mod tests {
         // The arm ends at the elbow: forearm and hand fused to the hip and cut away.
         let (ok, short) = reach(&[whole[0], whole[1], v(0.22, 1.2, 0.0)]).unwrap_or((true, 1.0));
         assert!(!ok && short < full, "{short}");
+    }
+
+    #[test]
+    fn a_leg_whose_chain_crosses_a_folded_knee_is_too_short() {
+        let leg_check = |sk: &CurveSkeleton| {
+            limb_checks(sk, 1.8)
+                .into_iter()
+                .find(|c| c.name == "legs_long_enough")
+                .map(|c| (c.passed, c.value))
+        };
+        let sk = crate::rig::stick::stick_skeleton(&crate::rig::stick::FREE_ARM);
+        let (ok, whole) = leg_check(&sk).unwrap_or((false, 0.0));
+        assert!(ok, "{whole}");
+        // The right leg's chain stops at mid-thigh and jumps to the foot (a calf
+        // pressed on the thigh, the knee's loop lost): its tip is pulled up to there.
+        let mut cut = sk.clone();
+        cut.tips[4] = Vec3::new(-0.1, 0.6, 0.1);
+        let keep = cut.legs[1].nodes.len() / 3;
+        cut.legs[1].nodes.truncate(keep);
+        let (ok, short) = leg_check(&cut).unwrap_or((true, 1.0));
+        assert!(!ok && short < 0.48, "{short}");
     }
 
     #[test]
