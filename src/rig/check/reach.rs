@@ -7,6 +7,7 @@ use super::{at_most, Body, Check};
 use crate::geometry::closest_on_segment;
 use crate::rig::Rig;
 use glam::Vec3;
+use rayon::prelude::*;
 
 /// The share of the solid's cells allowed to lie beyond the limit: the quantile
 /// measured, so that a few cells of a scanner's stray patch do not decide it.
@@ -28,6 +29,7 @@ pub(super) fn bones_reach_the_body(rig: &Rig, body: &Body) -> Check {
         .map(|j| [body.frame.to_local(j.position), body.frame.to_local(j.tail)])
         .collect();
     let mut far: Vec<f32> = (0..body.grid.len())
+        .into_par_iter()
         .filter(|&i| body.depth[i] > 0.0 && body.depth[i] <= SKIN)
         .map(|i| {
             let c = body.grid.centre(body.grid.cell(i));
