@@ -103,7 +103,8 @@ fn leg_to_tip(sk: &CurveSkeleton, i: usize) -> Polyline {
 }
 
 /// The top of the head over the floor along `up`: the crown, found going up from the
-/// head chain's end through the points straight above the base of the head (within
+/// lowest point above the head chain's end through the points straight above the base
+/// of the head (within
 /// `CROWN` of the head's median radius of the vertical line through the head chain's
 /// first node) that lie nearer the head's line than either arm's, for as long as no
 /// gap wider than `GAP` of that radius opens. A hand raised over the head lies past
@@ -144,7 +145,9 @@ pub fn head_top_height(points: &[Vec3], sk: &CurveSkeleton, up: Vec3) -> f32 {
         .map(|p| p.dot(up))
         .collect();
     above.sort_by(f32::total_cmp);
-    let mut top = end.dot(up);
+    // From the lowest skin over the head's end (the node may lie deep in the skull)
+    // up to the first gap.
+    let mut top = above.first().copied().unwrap_or(end.dot(up));
     for h in above {
         if h - top > GAP * radius {
             break;
