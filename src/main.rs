@@ -193,7 +193,7 @@ impl<'a> RigJob<'a> {
         if let Some(sj) = skeleton_json {
             batch::check_output(input, sj, common.force)?;
         }
-        let mut opts = rig.options(common.params.params(), input)?;
+        let mut opts = rig.options(common.params.params()?, input)?;
         if format != FormatArg::Glb && rig.surface_auto() {
             opts.surface = pipeline::SurfaceMode::Points;
         }
@@ -351,7 +351,7 @@ fn skeleton_cmd(ui: &Ui, input: &Path, output: &Path, common: &Common) -> Result
         let g = slicerig::io::load(input)?;
         let read = t.elapsed().as_secs_f64();
         pb.set_message(format!("{}: slicing", file_name(input)));
-        let (pts, r) = pipeline::skeleton_of(input, &g, &common.params.params())
+        let (pts, r) = pipeline::skeleton_of(input, &g, &common.params.params()?)
             .map_err(|e| debug_after_failure(common, input, Some(&g), e))?;
         if let Some(dir) = &common.debug_dir {
             pb.set_message(format!("debug pictures into {}", dir.display()));

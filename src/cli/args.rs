@@ -6,6 +6,7 @@ use glam::Vec3;
 use slicerig::error::{Error, Result};
 use slicerig::pipeline::{OutFrame, RigOptions, SurfaceMode};
 use slicerig::rig::Naming;
+use slicerig::skeleton::slice::Slicing;
 use slicerig::skeleton::SkeletonParams;
 use std::path::{Path, PathBuf};
 
@@ -68,16 +69,27 @@ pub struct Common {
 /// The skeleton's parameters.
 #[derive(Args)]
 pub struct ParamArgs {
-    /// Layers across the body's extent (m_layerTotal of eq. 2).
-    #[arg(long, default_value_t = SkeletonParams::default().layers)]
-    layers: usize,
-    /// Grid cells across the body's extent (grid size μ = extent / cells).
-    #[arg(long, default_value_t = SkeletonParams::default().grid_cells)]
-    grid_cells: usize,
+    /// What the layers follow: geodesic (slicerig's: level sets of the distance inside
+    /// the body from the torso, any pose) or horizontal (the paper's method as written:
+    /// horizontal slices along the main trend, its steps only; see the README).
+    #[arg(long, value_enum, default_value_t = SlicingArg::Geodesic)]
+    slicing: SlicingArg,
+    /// Layers across the body's extent (m_layerTotal of eq. 2); default 64, or 30 with
+    /// --slicing horizontal (the paper's Table 3: 22-45).
+    #[arg(long)]
+    layers: Option<usize>,
+    /// Grid cells across the body's extent (grid size μ = extent / cells); default 128.
+    #[arg(long)]
+    grid_cells: Option<usize>,
+    /// The paper's grid size μ in metres (its Table 3: 0.015-0.03), --slicing horizontal
+    /// only; its default there is 0.02.
+    #[arg(long)]
+    grid_size: Option<f32>,
     /// Search step ξ of the connection rule, as a fraction of the extent.
     #[arg(long, default_value_t = SkeletonParams::default().search_step)]
     search_step: f32,
-    /// Interpolation points per joining line (centralisation, Table 2).
+    /// Interpolation points per joining line (centralisation, Table 2; the paper's
+    /// Table 3: 5-9).
     #[arg(long, default_value_t = SkeletonParams::default().interpolation_points)]
     interpolation_points: usize,
     /// Most points the skeleton is read from: a bigger cloud is subsampled for it, at
@@ -86,16 +98,63 @@ pub struct ParamArgs {
     max_points: usize,
 }
 
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum SlicingArg {
+    Geodesic,
+    Horizontal,
+}
+
+/// The horizontal mode's defaults: inside the paper's Table 3 (m_layerTotal 22-45,
+/// μ 0.015-0.03 m).
+const PAPER_LAYERS: usize = 30;
+const PAPER_GRID_SIZE: f32 = 0.02;
+
 impl ParamArgs {
-    pub fn params(&self) -> SkeletonParams {
-        SkeletonParams {
-            layers: self.layers.clamp(8, 1000),
-            grid_cells: self.grid_cells.clamp(16, 1024),
+    /// The parameters; `--grid-size` with `--grid-cells`, outside (0, 1] m, or with the
+    /// geodesic slicing is refused.
+    pub fn params(&self) -> Result<SkeletonParams> {
+        let d = SkeletonParams::default();
+        let horizontal = self.slicing == SlicingArg::Horizontal;
+        if let Some(mu) = self.grid_size {
+            if !horizontal {
+                return Err(Error::bad_input(
+                    "--grid-size",
+                    "is the paper's grid size in metres, for --slicing horizontal; the geodesic slicing takes --grid-cells",
+                ));
+            }
+            if self.grid_cells.is_some() {
+                return Err(Error::bad_input(
+                    "--grid-size",
+                    "and --grid-cells both set the grid: give one",
+                ));
+            }
+            if !(mu > 0.0 && mu <= 1.0) {
+                return Err(Error::bad_input(
+                    "--grid-size",
+                    format!("{mu}: a grid size in metres must lie in (0, 1]"),
+                ));
+            }
+        }
+        let grid_size = match (horizontal, self.grid_size, self.grid_cells) {
+            (true, Some(mu), _) => Some(mu),
+            (true, None, None) => Some(PAPER_GRID_SIZE),
+            _ => None,
+        };
+        let default_layers = if horizontal { PAPER_LAYERS } else { d.layers };
+        Ok(SkeletonParams {
+            layers: self.layers.unwrap_or(default_layers).clamp(8, 1000),
+            grid_cells: self.grid_cells.unwrap_or(d.grid_cells).clamp(16, 1024),
             search_step: self.search_step.clamp(1e-4, 1.0),
             interpolation_points: self.interpolation_points.min(100),
             up: None,
             max_points: self.max_points.max(1000),
-        }
+            slicing: if horizontal {
+                Slicing::Horizontal
+            } else {
+                Slicing::Geodesic
+            },
+            grid_size,
+        })
     }
 }
 

@@ -142,7 +142,7 @@ pub fn batch_cmd(ui: &Ui, args: &BatchArgs, rig: &RigArgs, common: &Common) -> R
     let start = Instant::now();
     let shard = args.shard.as_deref().map(Shard::parse).transpose()?;
     pictures::check_debug_dir(common.debug_dir.as_deref())?;
-    let opts = rig.options(common.params.params(), Path::new("--up/--front"))?;
+    let opts = rig.options(common.params.params()?, Path::new("--up/--front"))?;
     let (found, shard_line) = inputs_of(args, shard)?;
     let out_dir = args.output.as_path();
     let report_path = args

@@ -15,7 +15,7 @@ pub fn inspect_cmd(input: &Path, json: bool, params: &ParamArgs) -> Result<()> {
     let (lo, hi) = bounds(&g);
     // As `rig` does with no --up/--front, weights aside.
     let opts = pipeline::RigOptions {
-        params: params.params(),
+        params: params.params()?,
         naming: slicerig::rig::Naming::Vrm,
         frame: pipeline::OutFrame::Input,
         up: None,

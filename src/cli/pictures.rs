@@ -51,8 +51,11 @@ pub fn debug_after_failure(
     };
     let pts = pipeline::slicing_points(g);
     let seams = pipeline::surface_seams(g, &pts);
+    let Ok(params) = common.params.params() else {
+        return e;
+    };
     // The error stays the one line it is; the pictures are a best effort.
-    match slicerig::debug::write_failed_stages(dir, &pts, &seams, &common.params.params()) {
+    match slicerig::debug::write_failed_stages(dir, &pts, &seams, &params) {
         Ok(true) => e,
         Ok(false) => match write_points(dir, &pts) {
             Ok(()) => note(

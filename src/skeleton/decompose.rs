@@ -31,6 +31,12 @@ pub struct SkeletonParams {
     /// Most points the skeleton is read from: a bigger cloud is subsampled for it (the
     /// skin weights still cover every point).
     pub max_points: usize,
+    /// What the layers are level sets of: slicerig's geodesic distance (the default) or
+    /// the paper's height along the main trend ([`crate::skeleton::paper`]).
+    pub slicing: Slicing,
+    /// The paper's grid size μ in metres (`--grid-size`, horizontal slicing only); when
+    /// none, μ = extent / `grid_cells`.
+    pub grid_size: Option<f32>,
 }
 
 impl Default for SkeletonParams {
@@ -42,6 +48,8 @@ impl Default for SkeletonParams {
             interpolation_points: 7,
             up: None,
             max_points: 300_000,
+            slicing: Slicing::Geodesic,
+            grid_size: None,
         }
     }
 }
@@ -88,6 +96,8 @@ pub struct SkeletonResult {
     pub to_metres: f32,
     /// Which reading of the scan gave this skeleton.
     pub reading: Reading,
+    /// The paper's steps, when the skeleton is the paper's (`--slicing horizontal`).
+    pub paper: Option<Box<crate::skeleton::paper::Trace>>,
 }
 
 /// Why no skeleton could be made.
@@ -342,6 +352,23 @@ fn check_closed(grid: &Grid, surface: &[bool], solid: &[bool]) -> Result<(), Ske
     Ok(())
 }
 
+/// The voxel body of `points` in `frame`, on the default grid: grid, solid, depth and
+/// the extent. The paper's horizontal mode builds its skeleton without it; its rig's
+/// self-check, front and surface are measured on it.
+pub(crate) fn voxel_body(
+    points: &[Vec3],
+    frame: &BodyFrame,
+) -> Result<(Grid, Vec<bool>, Vec<f32>, f32), SkeletonError> {
+    let local = frame.points_to_local(points);
+    let (lo, hi) = normalize::oriented_bounds(&local);
+    let extent = (hi - lo).max_element();
+    let (grid, occ) = occupancy_grid(&local, lo, hi, extent, &SkeletonParams::default());
+    let body = solid_body(&grid, &occ, extent, frame, &[])?;
+    check_closed(&grid, &body.surface, &body.solid)?;
+    let depth = voxel::depth(&grid, &body.solid);
+    Ok((grid, body.solid, depth, extent))
+}
+
 /// Layers, regions and extremities of a solid body.
 struct Sliced {
     layers: Layers,
@@ -559,7 +586,34 @@ pub(crate) fn skeletonize_named(
     let (front_l, front_confidence) = facing(&local_sk, up_l, height, grid, solid);
     refine::settle_neck(&mut local_sk, front_l, grid, solid, &stages.depth);
     tick("up and front");
+    let mut stages = stages;
+    stages.timings.extend(timings);
+    let facing = Facing {
+        up: up_l,
+        front: front_l,
+        confidence: front_confidence,
+        height,
+    };
+    Ok(into_result(stages, local_sk, facing))
+}
 
+/// The body's up and front in the body frame, how sure the front is, and the height.
+pub(crate) struct Facing {
+    pub up: Vec3,
+    pub front: Vec3,
+    pub confidence: f32,
+    pub height: f32,
+}
+
+/// The skeleton mapped back to the input's frame, with its unit guessed from the height.
+pub(crate) fn into_result(stages: Stages, local_sk: CurveSkeleton, f: Facing) -> SkeletonResult {
+    let Facing {
+        up: up_l,
+        front: front_l,
+        confidence: front_confidence,
+        height,
+    } = f;
+    let frame = stages.frame;
     let (unit, to_metres) = normalize::guess_unit(height);
     let mut skeleton = local_sk.clone();
     for n in &mut skeleton.nodes {
@@ -575,9 +629,7 @@ pub(crate) fn skeletonize_named(
             *q = frame.to_input(*q);
         }
     }
-    let mut stages = stages;
-    stages.timings.extend(timings);
-    Ok(SkeletonResult {
+    SkeletonResult {
         up: frame.dir_to_input(up_l).normalize(),
         front: frame.dir_to_input(front_l).normalize(),
         local: local_sk,
@@ -588,7 +640,8 @@ pub(crate) fn skeletonize_named(
         unit,
         to_metres,
         reading: Reading::default(),
-    })
+        paper: None,
+    }
 }
 
 #[cfg(test)]

@@ -20,6 +20,9 @@
 //! when its rig fails the self-check). The conductor that wires the stages, times them
 //! and maps the result back to the input's frame is `decompose` ([`decompose()`] for
 //! stages 1–4, [`skeletonize`] for 5–7, [`extract`] for all with the retries).
+//!
+//! [`paper`] is the paper's method as written, step by step (`--slicing horizontal`):
+//! a separate path, so that the geodesic one stays as it is.
 
 // The stages, in the paper's order (the declarations are kept apart so they stay so).
 pub mod normalize;
@@ -43,6 +46,9 @@ pub mod seams;
 pub mod contact;
 
 pub mod readings;
+
+// The paper's method as written (horizontal slices), beside the geodesic one.
+pub mod paper;
 
 // The conductor.
 mod decompose;

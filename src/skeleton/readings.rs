@@ -10,6 +10,7 @@ use crate::skeleton::decompose::{
 };
 use crate::skeleton::graph;
 use crate::skeleton::seams::Seam;
+use crate::skeleton::slice::Slicing;
 use glam::Vec3;
 
 /// A reading of the scan: the first is the body as it is; the others, tried when a
@@ -130,6 +131,12 @@ pub fn extract_parted(
     params: &SkeletonParams,
     accept: &mut dyn FnMut(&SkeletonResult) -> bool,
 ) -> Result<SkeletonResult, SkeletonError> {
+    // The paper's method reads the scan once, as it is: no seams, no other readings.
+    if params.slicing == Slicing::Horizontal {
+        let r = crate::skeleton::paper::extract(points, params)?;
+        accept(&r);
+        return Ok(r);
+    }
     let found = std::cell::OnceCell::new();
     let mut attempts = Attempts {
         accept,
