@@ -116,7 +116,7 @@ pub fn skeleton_json(r: &SkeletonResult, source: &Path) -> serde_json::Value {
             serde_json::json!({"part": c.part, "nodes": c.nodes, "beyond": beyond})
         })
         .collect();
-    serde_json::json!({
+    let mut v = serde_json::json!({
         "source": source.display().to_string(),
         "nodes": nodes,
         "edges": sk.edges,
@@ -127,7 +127,29 @@ pub fn skeleton_json(r: &SkeletonResult, source: &Path) -> serde_json::Value {
         "reading": r.reading,
         "unit": r.unit,
         "height": r.height,
-    })
+    });
+    add_paper(&mut v, r);
+    v
+}
+
+/// The paper's mode says so in a JSON, with its own skeleton's shape (the default
+/// mode's JSON is as it was).
+fn add_paper(v: &mut serde_json::Value, r: &SkeletonResult) {
+    if let Some(t) = &r.paper {
+        let (tree, ends) = t.tree_and_ends();
+        v["slicing"] = "horizontal".into();
+        v["paper"] = serde_json::json!({
+            "layers": t.params.layers,
+            "thickness": t.thickness,
+            "grid_size": t.params.grid_size,
+            "interpolation_points": t.params.interpolation_points,
+            "reference_layer": t.labels.as_ref().map(|l| l.reference_layer),
+            "labels": t.labels.as_ref().map(|l| l.count),
+            "regions": t.regions.len(),
+            "tree": tree,
+            "ends": ends,
+        });
+    }
 }
 
 /// Which frame the glb is written in.
@@ -641,13 +663,15 @@ pub fn rig_json(out: &RigOutput, opts: &RigOptions) -> serde_json::Value {
             })
         })
         .collect();
-    serde_json::json!({
+    let mut v = serde_json::json!({
         "joints": joints,
         "up": (r * out.rig.up).normalize_or(Vec3::Y).to_array(),
         "front": front.to_array(),
         "self_check": out.check,
         "reading": out.skeleton.reading,
-    })
+    });
+    add_paper(&mut v, &out.skeleton);
+    v
 }
 
 /// Writes the rig's rest skeleton as BVH (same frame and names as the glb would have),

@@ -16,6 +16,7 @@
 pub mod font;
 pub mod labels;
 pub mod palette;
+pub mod paper;
 pub mod profiles;
 pub mod raster;
 pub mod scene;

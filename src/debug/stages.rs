@@ -158,6 +158,15 @@ pub fn write_failed_stages(
     seams: &[crate::skeleton::seams::Seam],
     params: &crate::skeleton::SkeletonParams,
 ) -> std::io::Result<bool> {
+    if params.slicing == crate::skeleton::slice::Slicing::Horizontal {
+        let Ok(t) = crate::skeleton::paper::trace(points, params) else {
+            return Ok(false);
+        };
+        let up = t.frame.dir_to_input(Vec3::Y).normalize_or(Vec3::Y);
+        let front = t.frame.dir_to_input(Vec3::Z).normalize_or(Vec3::Z);
+        super::paper::write_paper_stages(dir, points, &t, up, front)?;
+        return Ok(true);
+    }
     let Ok(st) = crate::skeleton::decompose(points, seams, params) else {
         return Ok(false);
     };
@@ -173,7 +182,10 @@ pub fn write_skeleton_stages(
     points: &[Vec3],
     r: &SkeletonResult,
 ) -> std::io::Result<()> {
-    write_stages(dir, points, &r.stages, r.up, r.front)?;
+    match &r.paper {
+        Some(t) => super::paper::write_paper_stages(dir, points, t, r.up, r.front)?,
+        None => write_stages(dir, points, &r.stages, r.up, r.front)?,
+    }
     let s = optimised(&r.skeleton, &preview(points), r.up, r.front);
     render_views(
         &dir.join("04_skeleton.png"),

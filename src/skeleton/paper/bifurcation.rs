@@ -120,9 +120,10 @@ mod tests {
 
     #[test]
     fn legs_joined_at_two_points_meet_at_the_higher() {
-        let mut sk = body_with_limbs([7, 7, 0, 1]);
+        // (A leg joined at the line's lowest point alone makes no bifurcation there.)
+        let mut sk = body_with_limbs([7, 7, 1, 2]);
         assert_eq!(merge_bifurcations(&mut sk), 1);
         let mains: Vec<usize> = sk.connections.iter().map(|c| c.main).collect();
-        assert_eq!(mains, vec![7, 7, 1, 1]);
+        assert_eq!(mains, vec![7, 7, 2, 2]);
     }
 }

@@ -55,7 +55,11 @@ mod tests {
         for i in 0..200 {
             for k in 0..24 {
                 let a = k as f32 / 24.0 * std::f32::consts::TAU;
-                pts.push(Vec3::new(i as f32 * 0.005, 1.0 + 0.05 * a.cos(), 0.05 * a.sin()));
+                pts.push(Vec3::new(
+                    i as f32 * 0.005,
+                    1.0 + 0.05 * a.cos(),
+                    0.05 * a.sin(),
+                ));
             }
         }
         // A point off-centre in z inside the tube goes back to its axis.

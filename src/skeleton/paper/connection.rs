@@ -136,6 +136,10 @@ mod tests {
         // Body points within 0.25 of q: y from 1.05 to 1.35; along the limb's line
         // (up-left at 45°) the one at y = 1.35 is closest in angle (the nearest, at
         // y = 1.2, lies 45° off it).
-        assert!((sk.points[c.main].y - 1.35).abs() < 1e-4, "{}", sk.points[c.main]);
+        assert!(
+            (sk.points[c.main].y - 1.35).abs() < 1e-4,
+            "{}",
+            sk.points[c.main]
+        );
     }
 }

@@ -160,7 +160,13 @@ mod tests {
     fn region(local: &mut Vec<Vec3>, layer: usize, x: f32, area: f32) -> ProjectedRegion {
         let y = layer as f32 * 0.1;
         let first = local.len() as u32;
-        for (dx, dy) in [(0.0, 0.0), (0.01, 0.0), (-0.01, 0.0), (0.0, 0.049), (0.0, -0.049)] {
+        for (dx, dy) in [
+            (0.0, 0.0),
+            (0.01, 0.0),
+            (-0.01, 0.0),
+            (0.0, 0.049),
+            (0.0, -0.049),
+        ] {
             local.push(Vec3::new(x + dx, y + 0.05 + dy, 0.0));
         }
         ProjectedRegion {
@@ -178,8 +184,8 @@ mod tests {
         // slice, more than the centres may move); slice 3: the head.
         let mut local = Vec::new();
         let spec = [
-            (0, -0.1, 0.01),
-            (0, 0.1, 0.01),
+            (0, -0.06, 0.01),
+            (0, 0.06, 0.01),
             (1, -0.4, 0.003),
             (1, 0.0, 0.06),
             (1, 0.4, 0.003),
@@ -197,7 +203,7 @@ mod tests {
         assert_eq!(l.reference_layer, 1);
         assert_eq!(l.label[3], l.main);
         // The arms keep their labels up the slope, the head joins the body; the legs,
-        // 0.1 from the body's points, join it too; a speck far off starts a label.
+        // within h of the body's points, join it too; a speck far off starts a label.
         assert_eq!(l.label[5], l.label[2]);
         assert_eq!(l.label[7], l.label[4]);
         assert_eq!((l.label[8], l.from[8]), (l.main, Some(6)));

@@ -134,9 +134,11 @@ pub fn trace(points: &[Vec3], params: &SkeletonParams) -> Result<Trace, Skeleton
     };
     let (_, frame) = normalise::upright(points)?;
     let local = frame.points_to_local(points);
-    let (y_min, y_max) = local.iter().fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), p| {
-        (a.min(p.y), b.max(p.y))
-    });
+    let (y_min, y_max) = local
+        .iter()
+        .fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), p| {
+            (a.min(p.y), b.max(p.y))
+        });
     let pp = paper_params(params, y_max - y_min);
     tick("paper: normalise (PCA, upright)");
     let h = slices::thickness(y_min, y_max, pp.layers);
@@ -148,8 +150,13 @@ pub fn trace(points: &[Vec3], params: &SkeletonParams) -> Result<Trace, Skeleton
     let inside = winding::inside(&regions);
     let (initial, optimised, named) = match &labels {
         Some(l) => {
-            let initial =
-                connection::initial_skeleton(&regions, l, &inside, pp.search_distance, pp.search_step);
+            let initial = connection::initial_skeleton(
+                &regions,
+                l,
+                &inside,
+                pp.search_distance,
+                pp.search_step,
+            );
             let mut optimised = initial.clone();
             bifurcation::merge_bifurcations(&mut optimised);
             centralise::centralise(&mut optimised, &local, pp.interpolation_points, h);

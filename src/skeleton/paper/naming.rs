@@ -16,8 +16,7 @@ pub fn tree_and_ends(sk: &PaperSkeleton) -> (bool, usize) {
     let deg = degrees(sk);
     let used = deg.iter().filter(|&&d| d > 0).count();
     let lines = sk.edges.len()
-        + sk
-            .connections
+        + sk.connections
             .iter()
             .map(|c| c.line.len() + 1)
             .sum::<usize>();
@@ -25,7 +24,11 @@ pub fn tree_and_ends(sk: &PaperSkeleton) -> (bool, usize) {
     let connected = used > 0 && {
         let adj = adjacency(sk, |_| true);
         let start = deg.iter().position(|&d| d > 0).unwrap_or(0);
-        path_lengths(&adj, start).iter().filter(|d| d.is_some()).count() == used
+        path_lengths(&adj, start)
+            .iter()
+            .filter(|d| d.is_some())
+            .count()
+            == used
     };
     (connected && lines + 1 == used, ends)
 }

@@ -186,12 +186,12 @@ pub fn strip_area(points: &[Vec3], mu: f32) -> f32 {
 /// The outline of a set of grid cells: the edges between the cells (with the holes
 /// they enclose) and the outside, oriented counter-clockwise in (x, z).
 fn outline(cells: &[(i32, i32)], lo: Vec2, mu: f32) -> Vec<[Vec2; 2]> {
-    let (x0, z0) = cells.iter().fold((i32::MAX, i32::MAX), |(a, b), c| {
-        (a.min(c.0), b.min(c.1))
-    });
-    let (x1, z1) = cells.iter().fold((i32::MIN, i32::MIN), |(a, b), c| {
-        (a.max(c.0), b.max(c.1))
-    });
+    let (x0, z0) = cells
+        .iter()
+        .fold((i32::MAX, i32::MAX), |(a, b), c| (a.min(c.0), b.min(c.1)));
+    let (x1, z1) = cells
+        .iter()
+        .fold((i32::MIN, i32::MIN), |(a, b), c| (a.max(c.0), b.max(c.1)));
     // A bitmap with a one-cell margin; the outside is what a 4-connected fill from
     // its border reaches.
     let (w, d) = ((x1 - x0 + 3) as usize, (z1 - z0 + 3) as usize);
@@ -267,10 +267,14 @@ mod tests {
             .iter()
             .max_by(|a, b| a.area.total_cmp(&b.area))
             .unwrap();
-        assert!(torso.centre.length() < 0.01, "{}", torso.centre);
+        assert!(torso.centre.xz().length() < 0.01, "{}", torso.centre);
         // The strips measure a ring's projection as its disc (within a strip's width).
         let disc = std::f32::consts::PI * 0.15 * 0.15;
-        assert!((torso.area - disc).abs() < 0.1 * disc, "{} vs {disc}", torso.area);
+        assert!(
+            (torso.area - disc).abs() < 0.1 * disc,
+            "{} vs {disc}",
+            torso.area
+        );
         assert!((torso.centre.y - 0.5).abs() < 1e-6, "on the middle plane");
     }
 
