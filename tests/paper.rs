@@ -43,16 +43,10 @@ fn a_pose_clouds_and_meshes_give_five_ended_trees_with_the_papers_parameters() {
             // The mode's default (30 layers, μ 0.02 m; inside Table 3's ranges). At
             // Table 3's third row (35 layers, μ 0.023 m) female_apose.ply grows a sixth
             // end: see the README's comparison.
-            for p in [params(30, 0.02, 7)] {
-                let t = paper::trace(&pts, &p).expect("a trace");
-                let (tree, ends) = t.tree_and_ends();
-                if !(tree && ends == 5 && t.named.is_ok()) {
-                    fails.push(format!(
-                        "{body}_apose.{ext} at {} layers: {:?}",
-                        p.layers,
-                        t.named.err()
-                    ));
-                }
+            let t = paper::trace(&pts, &params(30, 0.02, 7)).expect("a trace");
+            let (tree, ends) = t.tree_and_ends();
+            if !(tree && ends == 5 && t.named.is_ok()) {
+                fails.push(format!("{body}_apose.{ext}: {:?}", t.named.err()));
             }
         }
     }

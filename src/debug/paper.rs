@@ -35,7 +35,7 @@ pub fn write_paper_stages(
     Ok(())
 }
 
-/// 1. The horizontal slices: points coloured by slice, the reference layer's in black.
+/// Picture 1: the horizontal slices: points coloured by slice, the reference layer's in black.
 fn slices(t: &Trace, points: &[Vec3], step: usize) -> Scene {
     let reference = t.labels.as_ref().map(|l| l.reference_layer as u32);
     let mut s = Scene {
@@ -59,8 +59,8 @@ fn slices(t: &Trace, points: &[Vec3], step: usize) -> Scene {
     s
 }
 
-/// 2. Region centres coloured by label, the body "M" in black; centres the winding
-/// rule removed as small red dots.
+/// Picture 2: region centres coloured by label, the body "M" in black; centres the
+/// winding rule removed as small red dots.
 fn centres(t: &Trace, points: &[Vec3], step: usize) -> Scene {
     let mut s = Scene {
         title: format!(
@@ -89,10 +89,10 @@ fn centres(t: &Trace, points: &[Vec3], step: usize) -> Scene {
     s
 }
 
-/// 3. The initial skeleton (black: within parts; red: limbs joined to the body) with
-/// the optimised one's joining lines (blue) and the outcome in the title.
+/// Picture 3: the initial skeleton (black: within parts; red: limbs joined to the
+/// body), the optimised one's joining lines (blue) and the outcome in the title.
 fn initial(t: &Trace, points: &[Vec3], step: usize) -> Scene {
-    let (tree, ends) = t.tree_and_ends();
+    let (_, ends) = t.tree_and_ends();
     let outcome = match &t.named {
         Ok(_) => format!("a tree with {ends} ends"),
         Err(why) => why.clone(),
@@ -106,7 +106,6 @@ fn initial(t: &Trace, points: &[Vec3], step: usize) -> Scene {
         ],
         ..Default::default()
     };
-    let _ = tree;
     s.points = points.iter().step_by(step).map(|p| (*p, LIGHT)).collect();
     let at = |sk: &PaperSkeleton, i: usize| t.frame.to_input(sk.points[i]);
     for e in &t.initial.edges {

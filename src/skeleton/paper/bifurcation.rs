@@ -76,7 +76,7 @@ mod tests {
     /// joined at the given body points.
     fn body_with_limbs(joins: [usize; 4]) -> PaperSkeleton {
         let mut sk = PaperSkeleton::default();
-        let mut add = |p: Vec3, l: usize, sk: &mut PaperSkeleton| {
+        let add = |p: Vec3, l: usize, sk: &mut PaperSkeleton| {
             sk.points.push(p);
             sk.label.push(l);
             sk.radius.push(0.05);

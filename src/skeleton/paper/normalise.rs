@@ -26,7 +26,7 @@ pub fn upright(points: &[Vec3]) -> Result<(Pca, BodyFrame), SkeletonError> {
         .iter()
         .map(|p| (*p - pca.mean).abs().max_element())
         .fold(0.0f32, f32::max);
-    if !span.is_finite() || span > 1e30 || span < 1e-30 {
+    if !(1e-30..=1e30).contains(&span) {
         return Err(SkeletonError("the points span no measurable region".into()));
     }
     Ok((pca, frame))

@@ -93,15 +93,13 @@ fn bounds_xz(local: &[Vec3]) -> (Vec2, Vec2) {
     )
 }
 
+/// One region of grid growth: its cells and its points.
+type Component = (Vec<(i32, i32)>, Vec<u32>);
+
 /// Grid growth: the points' cells (side `mu` from `lo`, in x and z) grouped into
 /// 8-connected components. Returns each component's cells and points, in the order of
 /// their smallest cell.
-fn grid_growth(
-    local: &[Vec3],
-    members: &[u32],
-    lo: Vec2,
-    mu: f32,
-) -> Vec<(Vec<(i32, i32)>, Vec<u32>)> {
+fn grid_growth(local: &[Vec3], members: &[u32], lo: Vec2, mu: f32) -> Vec<Component> {
     let mut cells: HashMap<(i32, i32), Vec<u32>> = HashMap::new();
     for &i in members {
         let q = (local[i as usize].xz() - lo) / mu;
