@@ -95,7 +95,8 @@ fn initial(t: &Trace, points: &[Vec3], step: usize) -> Scene {
     let (_, ends) = t.tree_and_ends();
     let outcome = match &t.named {
         Ok(_) => format!("a tree with {ends} ends"),
-        Err(why) => why.clone(),
+        // The picture font has no apostrophe or semicolon.
+        Err(why) => why.replace(';', ",").replace('\'', ""),
     };
     let mut s = Scene {
         title: format!("initial skeleton lines, optimised: {outcome}"),
