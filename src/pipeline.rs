@@ -386,6 +386,7 @@ pub fn rig_file(path: &Path, opts: &RigOptions) -> Result<RigOutput> {
                 appearance,
                 &r.slicing_points,
                 &r.skeleton,
+                &r.rig,
                 opts.faces,
             );
             timings.push((
@@ -424,13 +425,14 @@ fn surface_over(
     look: Appearance,
     slicing_points: &[Vec3],
     skeleton: &SkeletonResult,
+    rig: &Rig,
     faces: Option<usize>,
 ) -> (Geometry, Appearance, Option<usize>) {
     let colours = look
         .colors
         .as_deref()
         .map(|c| (cloud.positions.as_slice(), c));
-    match surface::reconstruct(slicing_points, colours, &skeleton.stages, faces) {
+    match surface::reconstruct(slicing_points, colours, &skeleton.stages, rig, faces) {
         Some(s) => (
             s.geometry,
             Appearance {

@@ -8,10 +8,12 @@
 //! to the mean of the points around it and smoothed again. Where the skeleton's reading
 //! cut touching limbs apart, its solid is cut, and so is the surface.
 
+pub mod parts;
 pub mod simplify;
 pub mod tets;
 
 use crate::geometry::{Geometry, VertexRings};
+use crate::rig::Rig;
 use crate::skeleton::voxel::Grid;
 use crate::skeleton::Stages;
 use glam::Vec3;
@@ -51,14 +53,17 @@ pub fn reconstruct(
     points: &[Vec3],
     colored: Option<(&[Vec3], &[[f32; 4]])>,
     stages: &Stages,
+    rig: &Rig,
     faces: Option<usize>,
 ) -> Option<Surface> {
     // The body as the skeleton saw it: its depth is of the whole body (before a peel)
     // and follows any contact cut.
     let solid: Vec<bool> = stages.depth.iter().map(|&d| d > 0.0).collect();
     let cell = stages.grid.size;
-    let (lattice, inside) = coarser(&stages.grid, &solid, LATTICE);
+    let (lattice, mut inside) = coarser(&stages.grid, &solid, LATTICE);
     let grid = &lattice;
+    let limbs = parts::Limbs::of_rig(rig, |p| stages.frame.to_local(p));
+    let cut = parts::separate(grid, &mut inside, &limbs);
     let iso = tets::iso_surface(grid, &inside);
     if iso.triangles.is_empty() || points.is_empty() {
         return None;
@@ -96,9 +101,16 @@ pub fn reconstruct(
     // Pulled to the mean of the points around it (a vertex over a hole, with fewer
     // than three, keeps its place).
     let r2 = (PULL_RADIUS * cell).powi(2);
+    // A vertex of a cut between limbs keeps its place: the points there are the other
+    // limb's, or none (the contact itself was never seen).
+    let on_cut: Vec<bool> = iso.crossings.iter().map(|c| cut[c.outside]).collect();
     let pulled: Vec<bool> = positions
         .par_iter_mut()
-        .map(|p| {
+        .zip(&on_cut)
+        .map(|(p, &on_cut)| {
+            if on_cut {
+                return false;
+            }
             let near = tree.within_unsorted::<SquaredEuclidean>(&p.to_array(), r2);
             let enough = near.len() >= 3;
             if enough {
@@ -107,7 +119,7 @@ pub fn reconstruct(
             enough
         })
         .collect();
-    span_holes(&mut positions, &rings, &pulled);
+    span_holes(&mut positions, &rings, &pulled, &on_cut);
     taubin(&mut positions, &rings, 2);
     let (positions, triangles) = match faces {
         Some(n) if n < iso.triangles.len() => simplify::simplify(&positions, &iso.triangles, n),
@@ -197,8 +209,10 @@ const HOLE_ROUNDS: usize = 25;
 /// The vertices over a hole of the scan (none pulled to points) settle to the mean of
 /// their neighbours, the pulled ones held: a membrane across the hole instead of the
 /// lattice's steps standing out of the pulled surface around it.
-fn span_holes(positions: &mut [Vec3], rings: &VertexRings, pulled: &[bool]) {
-    let free: Vec<usize> = (0..positions.len()).filter(|&i| !pulled[i]).collect();
+fn span_holes(positions: &mut [Vec3], rings: &VertexRings, pulled: &[bool], held: &[bool]) {
+    let free: Vec<usize> = (0..positions.len())
+        .filter(|&i| !pulled[i] && !held[i])
+        .collect();
     for _ in 0..HOLE_ROUNDS {
         for &i in &free {
             let ring = rings.of(i);

@@ -146,6 +146,7 @@ impl Shape {
 /// The rig's bones as territories, with the part rules as tables indexed by joint.
 pub(super) struct Bones {
     pub(super) shapes: Vec<Shape>,
+    pub(super) bone: Vec<Bone>,
     pub(super) part: Vec<Part>,
     /// Extremities: hands, feet, toes, head.
     pub(super) thin: Vec<bool>,
@@ -174,6 +175,7 @@ impl Bones {
         Bones {
             cuts: tree.cuts(rig, &start),
             shapes: tree.territory_shapes(&start),
+            bone: joints.iter().map(|j| j.bone).collect(),
             part: joints.iter().map(|j| part(j.bone)).collect(),
             thin: joints
                 .iter()
