@@ -54,11 +54,12 @@ mod bones;
 mod cg;
 mod domain;
 mod heat;
+mod junction;
 mod transfer;
 mod visibility;
 
 use crate::geometry::Geometry;
-use crate::rig::{Bone, Rig};
+use crate::rig::Rig;
 use bones::Bones;
 use domain::{mesh_domain, proxy_domain};
 use glam::Vec3;
@@ -138,59 +139,9 @@ pub fn skin_weights_timed(geometry: &Geometry, rig: &Rig) -> (Weights, Vec<(&'st
     let node_weights = solve(&domain.level, &bones, height, 0);
     lap("heat solve");
     let mut weights = transfer(geometry, &domain, &bones, &node_weights);
-    crotch_to_hips(&mut weights, &geometry.triangles, &bones);
+    junction::seams_to_trunk(&mut weights, &geometry.triangles, &bones);
     lap("to the vertices");
     (weights, timings)
-}
-
-/// Where the two thighs meet on the surface with nothing of the pelvis between them — a
-/// closed scan's crotch, whose gap between the legs the scanner never saw, or thighs
-/// that touch — each vertex of an edge from one thigh to the other gives its thighs'
-/// weight to the hips, as the artists weight the crotch: no triangle is then stretched
-/// between the two legs when they part.
-fn crotch_to_hips(weights: &mut Weights, triangles: &[[u32; 3]], bones: &Bones) {
-    use crate::rig::Bone::{Hips, LeftUpperLeg, RightUpperLeg};
-    let Some(hips) = bones.bone.iter().position(|&b| b == Hips) else {
-        return;
-    };
-    let thigh = |v: u32| -> Option<Bone> {
-        let w = weights.get(v as usize)?;
-        let top = w.iter().max_by(|a, b| a.1.total_cmp(&b.1))?;
-        bones
-            .bone
-            .get(top.0 as usize)
-            .copied()
-            .filter(|&b| b == LeftUpperLeg || b == RightUpperLeg)
-    };
-    let mut seam = vec![false; weights.len()];
-    for t in triangles {
-        for k in 0..3 {
-            let (a, b) = (t[k], t[(k + 1) % 3]);
-            if let (Some(x), Some(y)) = (thigh(a), thigh(b)) {
-                if x != y {
-                    seam[a as usize] = true;
-                    seam[b as usize] = true;
-                }
-            }
-        }
-    }
-    for (w, _) in weights.iter_mut().zip(&seam).filter(|(_, &s)| s) {
-        let mut to_hips = 0.0;
-        for (j, v) in w.iter_mut() {
-            let b = bones.bone.get(*j as usize);
-            if matches!(b, Some(&Hips) | Some(&LeftUpperLeg) | Some(&RightUpperLeg)) {
-                to_hips += *v;
-                *v = 0.0;
-            }
-        }
-        // The hips in the first slot, the rest after it by weight.
-        w.sort_by(|a, b| b.1.total_cmp(&a.1));
-        w.rotate_right(1);
-        w[0] = (hips as u16, to_hips);
-        for e in w.iter_mut().filter(|e| e.1 == 0.0) {
-            *e = (0, 0.0);
-        }
-    }
 }
 
 #[cfg(test)]
