@@ -380,7 +380,6 @@ pub fn rig_file(path: &Path, opts: &RigOptions) -> Result<RigOutput> {
     timings.extend(r.timings);
     let (geometry, appearance, surface_from) =
         if !geometry.is_mesh() && opts.surface == SurfaceMode::Mesh {
-            let t = Instant::now();
             let built = surface_over(
                 geometry,
                 appearance,
@@ -389,11 +388,13 @@ pub fn rig_file(path: &Path, opts: &RigOptions) -> Result<RigOutput> {
                 &r.rig,
                 opts.faces,
             );
-            timings.push((
-                "surface from the points".to_string(),
-                t.elapsed().as_secs_f64(),
-            ));
-            built
+            timings.extend(
+                built
+                    .3
+                    .iter()
+                    .map(|(s, v)| (format!("surface: {s}"), *v)),
+            );
+            (built.0, built.1, built.2)
         } else {
             (geometry, appearance, None)
         };
@@ -417,7 +418,8 @@ pub fn rig_file(path: &Path, opts: &RigOptions) -> Result<RigOutput> {
 }
 
 /// A cloud's closed surface ([`surface`]) in place of its points, with the number of
-/// points it was built over; the cloud itself when no surface comes out. Fitted to the
+/// points it was built over and its steps' seconds; the cloud itself when no surface
+/// comes out. Fitted to the
 /// points the skeleton was sliced from (a huge cloud's subsample, dense enough for a
 /// surface at the grid's scale), coloured from every point.
 fn surface_over(
@@ -427,7 +429,7 @@ fn surface_over(
     skeleton: &SkeletonResult,
     rig: &Rig,
     faces: Option<usize>,
-) -> (Geometry, Appearance, Option<usize>) {
+) -> (Geometry, Appearance, Option<usize>, Vec<(&'static str, f64)>) {
     let colours = look
         .colors
         .as_deref()
@@ -440,8 +442,9 @@ fn surface_over(
                 ..look
             },
             Some(cloud.positions.len()),
+            s.timings,
         ),
-        None => (cloud, look, None),
+        None => (cloud, look, None, Vec::new()),
     }
 }
 

@@ -26,6 +26,8 @@ use rayon::prelude::*;
 pub struct Surface {
     pub geometry: Geometry,
     pub colors: Option<Vec<[f32; 4]>>,
+    /// Seconds spent in each step, in order.
+    pub timings: Vec<(&'static str, f64)>,
 }
 
 /// The lattice the surface is drawn on, in the skeleton grid's cells: about 46,000
@@ -56,20 +58,32 @@ pub fn reconstruct(
     rig: &Rig,
     faces: Option<usize>,
 ) -> Option<Surface> {
+    let mut clock = std::time::Instant::now();
+    let mut timings = Vec::with_capacity(6);
+    let mut lap = |name: &'static str| {
+        timings.push((name, clock.elapsed().as_secs_f64()));
+        clock = std::time::Instant::now();
+    };
     // The body as the skeleton saw it: its depth is of the whole body (before a peel)
     // and follows any contact cut.
     let solid: Vec<bool> = stages.depth.iter().map(|&d| d > 0.0).collect();
     let cell = stages.grid.size;
     let (lattice, mut inside) = coarser(&stages.grid, &solid, LATTICE);
     let grid = &lattice;
-    let limbs = parts::Limbs::of_rig(rig, |p| stages.frame.to_local(p));
-    let cut = parts::separate(grid, &mut inside, &limbs);
-    let iso = tets::iso_surface(grid, &inside);
-    if iso.triangles.is_empty() || points.is_empty() {
+    if points.is_empty() {
         return None;
     }
     let local = stages.frame.points_to_local(points);
     let tree = kd_tree(&local);
+    lap("k-d tree");
+    let limbs = parts::Limbs::of_rig(rig, |p| stages.frame.to_local(p));
+    let cut = parts::separate(grid, &mut inside, &limbs);
+    lap("lattice and limbs");
+    let iso = tets::iso_surface(grid, &inside);
+    lap("marching tetrahedra");
+    if iso.triangles.is_empty() {
+        return None;
+    }
     let nearest = |p: Vec3| {
         tree.nearest_one::<SquaredEuclidean>(&p.to_array())
             .distance
@@ -121,10 +135,12 @@ pub fn reconstruct(
         .collect();
     span_holes(&mut positions, &rings, &pulled, &on_cut);
     taubin(&mut positions, &rings, 2);
+    lap("fit to the points");
     let (positions, triangles) = match faces {
         Some(n) if n < iso.triangles.len() => simplify::simplify(&positions, &iso.triangles, n),
         _ => (positions, iso.triangles),
     };
+    lap("simplify");
     // Coloured from the same points' tree when they are the ones fitted (a cloud within
     // --max-points), else from a tree of their own.
     let colors = colored.map(|(pts, c)| {
@@ -138,12 +154,14 @@ pub fn reconstruct(
         .iter()
         .map(|&p| stages.frame.to_input(p))
         .collect();
+    lap("colours");
     Some(Surface {
         geometry: Geometry {
             positions,
             triangles,
         },
         colors,
+        timings,
     })
 }
 
