@@ -388,12 +388,7 @@ pub fn rig_file(path: &Path, opts: &RigOptions) -> Result<RigOutput> {
                 &r.rig,
                 opts.faces,
             );
-            timings.extend(
-                built
-                    .3
-                    .iter()
-                    .map(|(s, v)| (format!("surface: {s}"), *v)),
-            );
+            timings.extend(built.3.iter().map(|(s, v)| (format!("surface: {s}"), *v)));
             (built.0, built.1, built.2)
         } else {
             (geometry, appearance, None)
@@ -429,7 +424,12 @@ fn surface_over(
     skeleton: &SkeletonResult,
     rig: &Rig,
     faces: Option<usize>,
-) -> (Geometry, Appearance, Option<usize>, Vec<(&'static str, f64)>) {
+) -> (
+    Geometry,
+    Appearance,
+    Option<usize>,
+    Vec<(&'static str, f64)>,
+) {
     let colours = look
         .colors
         .as_deref()

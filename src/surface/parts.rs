@@ -50,14 +50,21 @@ impl Limbs {
 
     /// The limb of the nearest bone to `p` (the trunk when there are no bones).
     pub fn at(&self, p: Vec3) -> u8 {
-        let mut best = (f32::INFINITY, TRUNK);
+        self.nearest(p).1
+    }
+
+    /// The nearest point on a bone to `p`, and its limb (`p` itself when there are no
+    /// bones).
+    pub fn nearest(&self, p: Vec3) -> (Vec3, u8) {
+        let mut best = (f32::INFINITY, p, TRUNK);
         for &(a, b, l) in &self.segments {
-            let d = (closest_on_segment(p, a, b) - p).length_squared();
+            let q = closest_on_segment(p, a, b);
+            let d = (q - p).length_squared();
             if d < best.0 {
-                best = (d, l);
+                best = (d, q, l);
             }
         }
-        best.1
+        (best.1, best.2)
     }
 }
 
@@ -65,14 +72,52 @@ impl Limbs {
 /// another limb with a lower number, and returns which nodes were taken. A piece the cut
 /// broke off (fingers of one hand amid the other's) goes too, and a pocket the cut
 /// closed in (around such a piece) is filled: each limb one closed skin.
-pub fn separate(grid: &Grid, inside: &mut [bool], limbs: &Limbs) -> Vec<bool> {
+pub fn separate(grid: &Grid, inside: &mut [bool], limbs: &Limbs, skin: &Skin) -> Vec<bool> {
     let before = inside.to_vec();
+    let carved = carve_folds(grid, inside, limbs, skin);
     let cut = cut_between_limbs(grid, inside, limbs);
-    if cut.iter().any(|&c| c) {
-        drop_islands(grid, &before, inside);
+    // Specks (a clump of outliers) go whether or not anything was cut.
+    drop_islands(grid, &before, inside);
+    if carved || cut.iter().any(|&c| c) {
         fill_pockets(grid, inside);
     }
     cut
+}
+
+/// Where the scan's points lie: whether one is within a distance of a place.
+pub type Skin<'a> = dyn Fn(Vec3, f32) -> bool + Sync + 'a;
+
+/// Takes out of `inside` the nodes beyond the skin: no point within a lattice step of
+/// the node, and the straight way from it to its nearest bone passes through the points
+/// (within half a step of one). These fill a fold the scanner could not look into —
+/// belly over thighs in a crouch, an arm against the chest — where the solid, closed
+/// over the fold's mouth, spans it; inside the body the way to the bone meets no skin.
+/// Whether any node was taken.
+fn carve_folds(grid: &Grid, inside: &mut [bool], limbs: &Limbs, skin: &Skin) -> bool {
+    let step = grid.size;
+    let carve: Vec<bool> = (0..grid.len())
+        .into_par_iter()
+        .map(|i| {
+            if !inside[i] {
+                return false;
+            }
+            let p = grid.centre(grid.cell(i));
+            if skin(p, step) {
+                return false;
+            }
+            let (q, _) = limbs.nearest(p);
+            let n = ((q - p).length() / (0.5 * step)).ceil() as usize;
+            (1..n).any(|k| skin(p.lerp(q, k as f32 / n as f32), 0.5 * step))
+        })
+        .collect();
+    let mut any = false;
+    for (v, &c) in inside.iter_mut().zip(&carve) {
+        if c {
+            *v = false;
+            any = true;
+        }
+    }
+    any
 }
 
 /// The cut of [`separate`], alone.
@@ -112,7 +157,12 @@ fn cut_between_limbs(grid: &Grid, inside: &mut [bool], limbs: &Limbs) -> Vec<boo
     cut
 }
 
-/// Of the nodes of each piece of `before`, only the largest piece of `inside` stays.
+/// Pieces of fewer nodes than this are specks: a clump of outliers, a crumb the
+/// smoothing would fold into itself.
+const SPECK: u32 = 27;
+
+/// Of the nodes of each piece of `before`, only the largest piece of `inside` stays, and
+/// only if it is more than a speck.
 fn drop_islands(grid: &Grid, before: &[bool], inside: &mut [bool]) {
     let whole = components(grid, before);
     let parts = components(grid, inside);
@@ -131,7 +181,7 @@ fn drop_islands(grid: &Grid, before: &[bool], inside: &mut [bool]) {
         }
     }
     for (i, v) in inside.iter_mut().enumerate() {
-        if *v && best[whole[i] as usize] != parts[i] {
+        if *v && (best[whole[i] as usize] != parts[i] || size[parts[i] as usize] < SPECK) {
             *v = false;
         }
     }
@@ -160,8 +210,10 @@ fn fill_pockets(grid: &Grid, inside: &mut [bool]) {
 /// Not in the mask.
 const NONE: u32 = u32::MAX;
 
-/// The pieces of `mask` joined across any of the 26 neighbours: each node's piece (the
-/// smallest index in it), or [`NONE`] outside the mask.
+/// The pieces of `mask` joined along the edges of the tetrahedra ([`super::tets`]: the
+/// three axes, the face diagonals and the main diagonal of the cube split, 14 neighbours),
+/// so that they are the pieces the surface has: each node's piece (the smallest index in
+/// it), or [`NONE`] outside the mask.
 fn components(grid: &Grid, mask: &[bool]) -> Vec<u32> {
     let mut root: Vec<u32> = (0..grid.len() as u32).collect();
     fn find(root: &mut [u32], mut x: u32) -> u32 {
@@ -173,8 +225,8 @@ fn components(grid: &Grid, mask: &[bool]) -> Vec<u32> {
     }
     for i in (0..grid.len()).filter(|&i| mask[i]) {
         let c = grid.cell(i);
-        // The 13 neighbours after this node in index order; the others link back to it.
-        for n in neighbours(c).skip(13) {
+        // The 7 edges forward from this node; the other 7 link back to it.
+        for n in TET_EDGES.map(|o| c + o) {
             if grid.contains(n) && mask[grid.index(n)] {
                 let (a, b) = (
                     find(&mut root, i as u32),
@@ -196,6 +248,18 @@ fn components(grid: &Grid, mask: &[bool]) -> Vec<u32> {
         })
         .collect()
 }
+
+/// The tetrahedra's edges out of a node, forward (x, y, z ≥ 0): the three axes, the
+/// face diagonals that the split of [`super::tets`] cuts along, the main diagonal.
+const TET_EDGES: [IVec3; 7] = [
+    IVec3::new(1, 0, 0),
+    IVec3::new(0, 1, 0),
+    IVec3::new(0, 0, 1),
+    IVec3::new(1, 1, 0),
+    IVec3::new(1, 0, 1),
+    IVec3::new(0, 1, 1),
+    IVec3::new(1, 1, 1),
+];
 
 /// The 26 cells around `c`.
 fn neighbours(c: IVec3) -> impl Iterator<Item = IVec3> {
@@ -263,7 +327,7 @@ mod tests {
         assert_eq!(limbs.at(Vec3::new(14.0, 10.0, 5.0)), 3);
         assert_eq!(limbs.at(Vec3::new(6.0, 10.0, 5.0)), 4);
         assert_eq!(limbs.at(Vec3::new(10.0, 22.0, 5.0)), TRUNK);
-        let cut = separate(&grid, &mut inside, &limbs);
+        let cut = separate(&grid, &mut inside, &limbs, &|_, _| true);
         // Only the right leg loses nodes, along the middle, below the pelvis.
         assert!(cut.iter().any(|&c| c));
         for (i, _) in cut.iter().enumerate().filter(|(_, &c)| c) {
@@ -286,6 +350,51 @@ mod tests {
                 .iter()
                 .all(|&v| grid.cell(iso.crossings[v as usize].inside).y < 16);
             assert!(!(l && r && low), "triangle across the legs: {t:?}");
+        }
+    }
+
+    #[test]
+    fn the_solid_beyond_the_skin_is_carved_and_the_inside_kept() {
+        let grid = Grid {
+            origin: Vec3::ZERO,
+            size: 1.0,
+            dims: IVec3::new(21, 30, 21),
+        };
+        // A leg along y through (10, _, 10), its skin a tube of radius 5; the solid
+        // fills a box of half-width 8 around it, as a scan's fill spans a fold.
+        let axis = |p: Vec3| Vec3::new(p.x - 10.0, 0.0, p.z - 10.0).length();
+        let mut inside: Vec<bool> = (0..grid.len())
+            .map(|i| {
+                let c = grid.cell(i);
+                (2..=18).contains(&c.x) && (2..=18).contains(&c.z) && (2..=27).contains(&c.y)
+            })
+            .collect();
+        let rig = Rig {
+            joints: vec![joint(
+                Bone::LeftUpperLeg,
+                None,
+                Vec3::new(10.0, 28.0, 10.0),
+                Vec3::new(10.0, 1.0, 10.0),
+            )],
+            up: Vec3::Y,
+            front: Vec3::Z,
+            height: 30.0,
+        };
+        let limbs = Limbs::of_rig(&rig, |p| p);
+        let skin = |p: Vec3, r: f32| (axis(p) - 5.0).abs() <= r;
+        separate(&grid, &mut inside, &limbs, &skin);
+        for (i, &v) in inside.iter().enumerate() {
+            let c = grid.cell(i);
+            if !(4..=25).contains(&c.y) {
+                continue;
+            }
+            let r = axis(grid.centre(c));
+            if r < 3.5 {
+                assert!(v, "inside the tube, kept: {c}");
+            }
+            if r > 6.5 && (2..=18).contains(&c.x) && (2..=18).contains(&c.z) {
+                assert!(!v, "beyond the skin, carved: {c}");
+            }
         }
     }
 }

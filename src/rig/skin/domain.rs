@@ -413,8 +413,9 @@ pub(super) fn weighted_adjacency(
 /// Gives stray patches back to the part around them. A patch is a connected set of
 /// nodes of one part (over `edges`) that is not the largest of its part yet touches
 /// other parts (a few fingers of one hand taken by the other hand's bones, where two
-/// hands meet); its nodes move to the part they share the most edges with, on that
-/// part's nearest bone. Separate islands (no edge to another part) are left alone.
+/// hands meet); each of its nodes moves to the part of the nearest node outside such
+/// patches, along the edges, on that part's nearest bone. Separate islands (no edge to
+/// another part) are left alone.
 fn clean_parts(pos: &[Vec3], near: &mut [Near], edges: &[(u32, u32)], bones: &Bones) {
     let n = near.len();
     let part_of = |nv: &Near| bones.part[nv.bone as usize] as usize;
@@ -447,13 +448,36 @@ fn clean_parts(pos: &[Vec3], near: &mut [Near], edges: &[(u32, u32)], bones: &Bo
             largest[p] = (size[i], c);
         }
     }
-    // Edges from each stray component to each other part.
-    let mut votes: std::collections::HashMap<u32, [u32; 5]> = Default::default();
+    // Stray: in a component that is not its part's largest and touches another part.
+    let mut touches = vec![false; n];
     for &(i, j) in edges {
-        for (a, b) in [(i as usize, j as usize), (j as usize, i as usize)] {
-            let (pa, pb) = (part_of(&near[a]), part_of(&near[b]));
-            if pa != pb && largest[pa].1 != comp[a] {
-                votes.entry(comp[a]).or_insert([0; 5])[pb] += 1;
+        if part_of(&near[i as usize]) != part_of(&near[j as usize]) {
+            touches[comp[i as usize] as usize] = true;
+            touches[comp[j as usize] as usize] = true;
+        }
+    }
+    let stray: Vec<bool> = (0..n)
+        .map(|i| {
+            let c = comp[i];
+            touches[c as usize] && largest[part_of(&near[i])].1 != c
+        })
+        .collect();
+    // Each stray node takes the part of the nearest settled node along the edges (a
+    // breadth-first flood from all of them at once), so that a patch between two parts
+    // is shared out between them, not given whole to the one it borders most.
+    let (start, nbr) = links_of(n, edges);
+    let mut target: Vec<Option<usize>> = (0..n)
+        .map(|i| (!stray[i]).then(|| part_of(&near[i])))
+        .collect();
+    let mut queue: std::collections::VecDeque<u32> = (0..n as u32)
+        .filter(|&i| target[i as usize].is_some())
+        .collect();
+    while let Some(i) = queue.pop_front() {
+        let t = target[i as usize];
+        for &j in &nbr[start[i as usize]..start[i as usize + 1]] {
+            if target[j as usize].is_none() {
+                target[j as usize] = t;
+                queue.push_back(j);
             }
         }
     }
@@ -464,16 +488,13 @@ fn clean_parts(pos: &[Vec3], near: &mut [Near], edges: &[(u32, u32)], bones: &Bo
         Part::LeftLeg,
         Part::RightLeg,
     ];
-    for i in 0..n {
-        let Some(v) = votes.get(&comp[i]) else {
+    for i in (0..n).filter(|&i| stray[i]) {
+        let Some(t) = target[i] else { continue };
+        if t == part_of(&near[i]) {
             continue;
-        };
-        let Some((best, _)) = v.iter().enumerate().max_by_key(|&(_, c)| *c) else {
-            continue;
-        };
-        let target = parts[best];
+        }
         let nearest = (0..bones.len())
-            .filter(|&j| bones.part[j] == target)
+            .filter(|&j| bones.part[j] == parts[t])
             .map(|j| (bones.shapes[j].closest(pos[i]).0, j))
             .min_by(|a, b| a.0.total_cmp(&b.0));
         if let Some((d, j)) = nearest {
@@ -484,6 +505,27 @@ fn clean_parts(pos: &[Vec3], near: &mut [Near], edges: &[(u32, u32)], bones: &Bo
             };
         }
     }
+}
+
+/// The neighbours of each of `n` nodes over `edges`, as offsets into one list.
+fn links_of(n: usize, edges: &[(u32, u32)]) -> (Vec<usize>, Vec<u32>) {
+    let mut start = vec![0usize; n + 1];
+    for &(i, j) in edges {
+        start[i as usize + 1] += 1;
+        start[j as usize + 1] += 1;
+    }
+    for k in 0..n {
+        start[k + 1] += start[k];
+    }
+    let mut fill = start.clone();
+    let mut nbr = vec![0u32; start[n]];
+    for &(i, j) in edges {
+        for (a, b) in [(i, j), (j, i)] {
+            nbr[fill[a as usize]] = b;
+            fill[a as usize] += 1;
+        }
+    }
+    (start, nbr)
 }
 
 /// Area-weighted vertex normals (zero where a vertex has no triangle).
