@@ -77,8 +77,11 @@ pub fn reconstruct(
     let tree = kd_tree(&local);
     lap("k-d tree");
     let limbs = parts::Limbs::of_rig(rig, |p| stages.frame.to_local(p));
-    let skin =
-        |p: Vec3, r: f32| tree.nearest_one::<SquaredEuclidean>(&p.to_array()).distance <= r * r;
+    let skin = |p: Vec3| {
+        tree.nearest_one::<SquaredEuclidean>(&p.to_array())
+            .distance
+            .sqrt()
+    };
     let cut = parts::separate(grid, &mut inside, &limbs, &skin);
     lap("lattice and limbs");
     let iso = tets::iso_surface(grid, &inside);

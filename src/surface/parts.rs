@@ -74,8 +74,9 @@ impl Limbs {
 /// closed in (around such a piece) is filled: each limb one closed skin.
 pub fn separate(grid: &Grid, inside: &mut [bool], limbs: &Limbs, skin: &Skin) -> Vec<bool> {
     let before = inside.to_vec();
-    let carved = carve_folds(grid, inside, limbs, skin);
+    // The cut first: the carving goes in from it as from the outside.
     let cut = cut_between_limbs(grid, inside, limbs);
+    let carved = carve_folds(grid, inside, limbs, skin);
     // Specks (a clump of outliers) go whether or not anything was cut.
     drop_islands(grid, &before, inside);
     if carved || cut.iter().any(|&c| c) {
@@ -84,40 +85,76 @@ pub fn separate(grid: &Grid, inside: &mut [bool], limbs: &Limbs, skin: &Skin) ->
     cut
 }
 
-/// Where the scan's points lie: whether one is within a distance of a place.
-pub type Skin<'a> = dyn Fn(Vec3, f32) -> bool + Sync + 'a;
+/// Where the scan's points lie: the distance from a place to the nearest.
+pub type Skin<'a> = dyn Fn(Vec3) -> f32 + Sync + 'a;
 
-/// Takes out of `inside` the nodes beyond the skin: no point within a lattice step of
-/// the node, and the straight way from it to its nearest bone passes through the points
-/// (within half a step of one). These fill a fold the scanner could not look into —
+/// Takes out of `inside` the nodes beyond the skin that the outside reaches: no point
+/// within a lattice step of the node, and the straight way from it to its nearest bone
+/// passes through the points (within half a step of one). These fill a fold the scanner could not look into —
 /// belly over thighs in a crouch, an arm against the chest — where the solid, closed
 /// over the fold's mouth, spans it; inside the body the way to the bone meets no skin.
 /// Whether any node was taken.
 fn carve_folds(grid: &Grid, inside: &mut [bool], limbs: &Limbs, skin: &Skin) -> bool {
     let step = grid.size;
-    let carve: Vec<bool> = (0..grid.len())
-        .into_par_iter()
-        .map(|i| {
-            if !inside[i] {
-                return false;
-            }
-            let p = grid.centre(grid.cell(i));
-            if skin(p, step) {
-                return false;
-            }
-            let (q, _) = limbs.nearest(p);
-            let n = ((q - p).length() / (0.5 * step)).ceil() as usize;
-            (1..n).any(|k| skin(p.lerp(q, k as f32 / n as f32), 0.5 * step))
-        })
+    let beyond = |i: usize| {
+        let p = grid.centre(grid.cell(i));
+        let d = skin(p);
+        d > step && meets_skin(p, limbs.nearest(p).0, d, 0.5 * step, skin)
+    };
+    // From the outside in, a layer at a time: only nodes beside the outside or beside a
+    // carved node are asked (a carving closed in would be filled again), so the body's
+    // inside, behind its seen skin, costs nothing.
+    let mut asked = vec![false; grid.len()];
+    let mut layer: Vec<usize> = (0..grid.len())
+        .filter(|&i| inside[i] && around(grid, i).any(|j| !inside[j]))
         .collect();
     let mut any = false;
-    for (v, &c) in inside.iter_mut().zip(&carve) {
-        if c {
-            *v = false;
-            any = true;
+    while !layer.is_empty() {
+        for &i in &layer {
+            asked[i] = true;
         }
+        let carved: Vec<usize> = layer.into_par_iter().filter(|&i| beyond(i)).collect();
+        for &i in &carved {
+            inside[i] = false;
+        }
+        any |= !carved.is_empty();
+        let mut next: Vec<usize> = carved
+            .iter()
+            .flat_map(|&i| around(grid, i))
+            .filter(|&j| inside[j] && !asked[j])
+            .collect();
+        next.sort_unstable();
+        next.dedup();
+        layer = next;
     }
     any
+}
+
+/// The nodes joined to node `i` by the tetrahedra's edges (14 at most).
+fn around(grid: &Grid, i: usize) -> impl Iterator<Item = usize> + '_ {
+    let c = grid.cell(i);
+    TET_EDGES
+        .into_iter()
+        .flat_map(move |o| [c + o, c - o])
+        .filter(|&n| grid.contains(n))
+        .map(|n| grid.index(n))
+}
+
+/// Whether the way from `p` (its distance to the skin `d`) to `q` comes within `near`
+/// of the skin. Each stride is as long as the distance to the skin allows without
+/// passing a point by (the distance less `near`), a quarter of a step at least, so
+/// the way through empty space and the body's inside takes a few queries.
+fn meets_skin(p: Vec3, q: Vec3, d: f32, near: f32, skin: &Skin) -> bool {
+    let length = (q - p).length();
+    let mut t = (d - near).max(0.5 * near);
+    while t < length {
+        let d = skin(p.lerp(q, t / length));
+        if d <= near {
+            return true;
+        }
+        t += (d - near).max(0.5 * near);
+    }
+    false
 }
 
 /// The cut of [`separate`], alone.
@@ -327,7 +364,7 @@ mod tests {
         assert_eq!(limbs.at(Vec3::new(14.0, 10.0, 5.0)), 3);
         assert_eq!(limbs.at(Vec3::new(6.0, 10.0, 5.0)), 4);
         assert_eq!(limbs.at(Vec3::new(10.0, 22.0, 5.0)), TRUNK);
-        let cut = separate(&grid, &mut inside, &limbs, &|_, _| true);
+        let cut = separate(&grid, &mut inside, &limbs, &|_| 0.0);
         // Only the right leg loses nodes, along the middle, below the pelvis.
         assert!(cut.iter().any(|&c| c));
         for (i, _) in cut.iter().enumerate().filter(|(_, &c)| c) {
@@ -381,7 +418,7 @@ mod tests {
             height: 30.0,
         };
         let limbs = Limbs::of_rig(&rig, |p| p);
-        let skin = |p: Vec3, r: f32| (axis(p) - 5.0).abs() <= r;
+        let skin = |p: Vec3| (axis(p) - 5.0).abs();
         separate(&grid, &mut inside, &limbs, &skin);
         for (i, &v) in inside.iter().enumerate() {
             let c = grid.cell(i);
