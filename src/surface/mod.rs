@@ -1,8 +1,10 @@
 //! A closed surface for a point cloud — so that a scanned cloud comes out as a skinned
 //! mesh every engine loads (issue #16).
 //!
-//! The skeleton's solid already says which cells of the grid are the body: its
-//! boundary, by marching tetrahedra ([`tets`]), is a closed, consistently wound mesh.
+//! The skeleton's solid already says which cells of the grid are the body; opened where
+//! two limbs touch and where it fills a fold the scanner could not see into
+//! ([`parts`]), its boundary, by marching tetrahedra ([`tets`]), is a closed,
+//! consistently wound mesh.
 //! Each vertex starts on its lattice edge where the distances to the nearest points
 //! either side cross, is smoothed (Taubin's λ|μ passes, which keep the volume), pulled
 //! to the mean of the points around it and smoothed again. Where the skeleton's reading

@@ -3,7 +3,8 @@
 //! the body-part rules) → `visibility` (each point's nearest visible bone) → `domain` (the
 //! graph the heat is solved on: the mesh's vertices or a proxy) → `heat` (the solve, its
 //! coarser levels) and `cg` (the conjugate gradients, all bones at once) → `transfer`
-//! (node weights to the input's vertices, pruned and normalised).
+//! (node weights to the input's vertices, pruned and normalised) → `junction` (the seams
+//! between two limbs of one trunk bone given to that bone).
 //!
 //! Skin weights by bone heat (Baran & Popović 2007): for every bone j, the equilibrium
 //! of heat diffusing over the surface while each point is warmed by its nearest visible
@@ -42,7 +43,10 @@
 //!   points of unrelated bones (on two different limbs, or more than two steps apart in
 //!   the hierarchy) are cut, so heat does not jump between touching parts. A patch of
 //!   one part inside another (fingers of one hand taken by the other hand's bones where
-//!   the hands meet) goes to the part around it.
+//!   the hands meet) goes to the part around it, each node to the part of the nearest
+//!   node outside such patches. Where two limbs hanging from one trunk bone still meet
+//!   on the surface (the thighs at a closed scan's crotch), the seam's vertices give
+//!   those limbs' root weight to that bone (`junction`).
 //! - Solver: the systems share one matrix and are solved together by conjugate
 //!   gradients with a Jacobi preconditioner, started from the solution on a coarser
 //!   level (voxel clusters of a quarter as many nodes, recursively, down to a few
