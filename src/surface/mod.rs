@@ -1,17 +1,21 @@
 //! A closed surface for a point cloud — so that a scanned cloud comes out as a skinned
 //! mesh every engine loads (issue #16).
 //!
-//! The skeleton's solid already says which cells of the grid are the body: its
-//! boundary, by marching tetrahedra ([`tets`]), is a closed, consistently wound mesh.
+//! The skeleton's solid already says which cells of the grid are the body; opened where
+//! two limbs touch and where it fills a fold the scanner could not see into
+//! ([`parts`]), its boundary, by marching tetrahedra ([`tets`]), is a closed,
+//! consistently wound mesh.
 //! Each vertex starts on its lattice edge where the distances to the nearest points
 //! either side cross, is smoothed (Taubin's λ|μ passes, which keep the volume), pulled
 //! to the mean of the points around it and smoothed again. Where the skeleton's reading
 //! cut touching limbs apart, its solid is cut, and so is the surface.
 
+pub mod parts;
 pub mod simplify;
 pub mod tets;
 
 use crate::geometry::{Geometry, VertexRings};
+use crate::rig::Rig;
 use crate::skeleton::voxel::Grid;
 use crate::skeleton::Stages;
 use glam::Vec3;
@@ -24,6 +28,8 @@ use rayon::prelude::*;
 pub struct Surface {
     pub geometry: Geometry,
     pub colors: Option<Vec<[f32; 4]>>,
+    /// Seconds spent in each step, in order.
+    pub timings: Vec<(&'static str, f64)>,
 }
 
 /// The lattice the surface is drawn on, in the skeleton grid's cells: about 46,000
@@ -51,20 +57,40 @@ pub fn reconstruct(
     points: &[Vec3],
     colored: Option<(&[Vec3], &[[f32; 4]])>,
     stages: &Stages,
+    rig: &Rig,
     faces: Option<usize>,
 ) -> Option<Surface> {
+    let mut clock = std::time::Instant::now();
+    let mut timings = Vec::with_capacity(6);
+    let mut lap = |name: &'static str| {
+        timings.push((name, clock.elapsed().as_secs_f64()));
+        clock = std::time::Instant::now();
+    };
     // The body as the skeleton saw it: its depth is of the whole body (before a peel)
     // and follows any contact cut.
     let solid: Vec<bool> = stages.depth.iter().map(|&d| d > 0.0).collect();
     let cell = stages.grid.size;
-    let (lattice, inside) = coarser(&stages.grid, &solid, LATTICE);
+    let (lattice, mut inside) = coarser(&stages.grid, &solid, LATTICE);
     let grid = &lattice;
-    let iso = tets::iso_surface(grid, &inside);
-    if iso.triangles.is_empty() || points.is_empty() {
+    if points.is_empty() {
         return None;
     }
     let local = stages.frame.points_to_local(points);
     let tree = kd_tree(&local);
+    lap("k-d tree");
+    let limbs = parts::Limbs::of_rig(rig, |p| stages.frame.to_local(p));
+    let skin = |p: Vec3| {
+        tree.nearest_one::<SquaredEuclidean>(&p.to_array())
+            .distance
+            .sqrt()
+    };
+    let cut = parts::separate(grid, &mut inside, &limbs, &skin);
+    lap("lattice and limbs");
+    let iso = tets::iso_surface(grid, &inside);
+    lap("marching tetrahedra");
+    if iso.triangles.is_empty() {
+        return None;
+    }
     let nearest = |p: Vec3| {
         tree.nearest_one::<SquaredEuclidean>(&p.to_array())
             .distance
@@ -96,9 +122,16 @@ pub fn reconstruct(
     // Pulled to the mean of the points around it (a vertex over a hole, with fewer
     // than three, keeps its place).
     let r2 = (PULL_RADIUS * cell).powi(2);
+    // A vertex of a cut between limbs keeps its place: the points there are the other
+    // limb's, or none (the contact itself was never seen).
+    let on_cut: Vec<bool> = iso.crossings.iter().map(|c| cut[c.outside]).collect();
     let pulled: Vec<bool> = positions
         .par_iter_mut()
-        .map(|p| {
+        .zip(&on_cut)
+        .map(|(p, &on_cut)| {
+            if on_cut {
+                return false;
+            }
             let near = tree.within_unsorted::<SquaredEuclidean>(&p.to_array(), r2);
             let enough = near.len() >= 3;
             if enough {
@@ -107,12 +140,14 @@ pub fn reconstruct(
             enough
         })
         .collect();
-    span_holes(&mut positions, &rings, &pulled);
+    span_holes(&mut positions, &rings, &pulled, &on_cut);
     taubin(&mut positions, &rings, 2);
+    lap("fit to the points");
     let (positions, triangles) = match faces {
         Some(n) if n < iso.triangles.len() => simplify::simplify(&positions, &iso.triangles, n),
         _ => (positions, iso.triangles),
     };
+    lap("simplify");
     // Coloured from the same points' tree when they are the ones fitted (a cloud within
     // --max-points), else from a tree of their own.
     let colors = colored.map(|(pts, c)| {
@@ -126,12 +161,14 @@ pub fn reconstruct(
         .iter()
         .map(|&p| stages.frame.to_input(p))
         .collect();
+    lap("colours");
     Some(Surface {
         geometry: Geometry {
             positions,
             triangles,
         },
         colors,
+        timings,
     })
 }
 
@@ -197,8 +234,10 @@ const HOLE_ROUNDS: usize = 25;
 /// The vertices over a hole of the scan (none pulled to points) settle to the mean of
 /// their neighbours, the pulled ones held: a membrane across the hole instead of the
 /// lattice's steps standing out of the pulled surface around it.
-fn span_holes(positions: &mut [Vec3], rings: &VertexRings, pulled: &[bool]) {
-    let free: Vec<usize> = (0..positions.len()).filter(|&i| !pulled[i]).collect();
+fn span_holes(positions: &mut [Vec3], rings: &VertexRings, pulled: &[bool], held: &[bool]) {
+    let free: Vec<usize> = (0..positions.len())
+        .filter(|&i| !pulled[i] && !held[i])
+        .collect();
     for _ in 0..HOLE_ROUNDS {
         for &i in &free {
             let ring = rings.of(i);
