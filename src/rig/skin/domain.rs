@@ -507,24 +507,11 @@ fn clean_parts(pos: &[Vec3], near: &mut [Near], edges: &[(u32, u32)], bones: &Bo
     }
 }
 
-/// The neighbours of each of `n` nodes over `edges`, as offsets into one list.
+/// The neighbours of each of `n` nodes over `edges`, as offsets into one list (the
+/// weighted lists' layout; once per mesh, so the unused weights cost nothing to speak of).
 fn links_of(n: usize, edges: &[(u32, u32)]) -> (Vec<usize>, Vec<u32>) {
-    let mut start = vec![0usize; n + 1];
-    for &(i, j) in edges {
-        start[i as usize + 1] += 1;
-        start[j as usize + 1] += 1;
-    }
-    for k in 0..n {
-        start[k + 1] += start[k];
-    }
-    let mut fill = start.clone();
-    let mut nbr = vec![0u32; start[n]];
-    for &(i, j) in edges {
-        for (a, b) in [(i, j), (j, i)] {
-            nbr[fill[a as usize]] = b;
-            fill[a as usize] += 1;
-        }
-    }
+    let weighted: Vec<(u32, u32, f32)> = edges.iter().map(|&(i, j)| (i, j, 0.0)).collect();
+    let (start, nbr, _) = weighted_adjacency(n, &weighted);
     (start, nbr)
 }
 
