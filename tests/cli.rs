@@ -437,6 +437,10 @@ fn the_sample_passes_its_self_check() {
         v["self_check"]["confidence"].as_f64().unwrap_or(0.0) > 0.5,
         "{v}"
     );
+    // Standing upright: its standing height is the crown over the floor, within 1 % of
+    // the MakeHuman body's 1.748 m that the sample scan was made from.
+    let h = v["standing_height"].as_f64().unwrap_or(0.0);
+    assert!((h - 1.748).abs() < 0.0175, "standing height {h}");
     // Rigged from the body as it is: the first reading, nothing cut or peeled.
     let reading = &v["reading"];
     assert_eq!(reading["grid_factor"].as_f64(), Some(1.0), "{v}");
