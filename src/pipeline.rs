@@ -95,7 +95,8 @@ pub fn skeleton_of(
     Ok((pts, r))
 }
 
-/// The skeleton as JSON: nodes (position, part, degree), edges, up, front, unit.
+/// The skeleton as JSON: nodes (position, part, degree), edges, chains (their nodes,
+/// the points beyond them and the surface tip), up, front, unit.
 pub fn skeleton_json(r: &SkeletonResult, source: &Path) -> serde_json::Value {
     let sk = &r.skeleton;
     let deg = sk.degree();
@@ -108,12 +109,16 @@ pub fn skeleton_json(r: &SkeletonResult, source: &Path) -> serde_json::Value {
             serde_json::json!({"id": i, "position": n.position.to_array(), "part": n.part, "degree": deg[i], "radius": n.radius})
         })
         .collect();
+    // The surface tip at each branch's end (none for the torso): chains() lists the
+    // torso first, then head, arms and legs in the tips' order.
+    let tips = std::iter::once(None).chain(sk.tips.iter().map(|t| Some(t.to_array())));
     let chains: Vec<serde_json::Value> = sk
         .chains()
         .iter()
-        .map(|c| {
+        .zip(tips)
+        .map(|(c, tip)| {
             let beyond: Vec<[f32; 3]> = c.beyond.iter().map(|q| q.to_array()).collect();
-            serde_json::json!({"part": c.part, "nodes": c.nodes, "beyond": beyond})
+            serde_json::json!({"part": c.part, "nodes": c.nodes, "beyond": beyond, "tip": tip})
         })
         .collect();
     let mut v = serde_json::json!({
