@@ -180,8 +180,7 @@ fn left_and_right(sk: &CurveSkeleton, torso: &Polyline, left: Vec3) -> ([usize; 
 
 /// A limb's chain as a polyline from its branch's surface tip inwards: s = 0 at the tip.
 fn from_tip(sk: &CurveSkeleton, c: &Chain, tip: Vec3) -> Polyline {
-    let mut pts = sk.chain_points(c);
-    pts.push(tip);
+    let mut pts = sk.course_to_tip(c, tip);
     pts.reverse();
     Polyline::new(pts)
 }

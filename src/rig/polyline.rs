@@ -59,7 +59,6 @@ impl Polyline {
         let u = fit.axes[0];
         (u.is_finite() && fit.eigenvalues[0] > 0.0).then_some((fit.mean, u))
     }
-    /// The point at arc length `s` (clamped; extrapolated linearly past the ends).
     /// The vertices with arc lengths between `a` and `b`.
     pub(crate) fn points_between(&self, a: f32, b: f32) -> impl Iterator<Item = Vec3> + '_ {
         self.pts
@@ -68,6 +67,7 @@ impl Polyline {
             .filter(move |(_, &s)| s >= a && s <= b)
             .map(|(p, _)| *p)
     }
+    /// The point at arc length `s` (clamped; extrapolated linearly past the ends).
     pub(crate) fn at(&self, s: f32) -> Vec3 {
         let n = self.pts.len();
         if n == 0 {

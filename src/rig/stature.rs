@@ -12,6 +12,7 @@
 //! old top was 11–13 % high).
 
 use super::polyline::{chain_polyline, Polyline};
+use crate::geometry::segment_distance;
 use crate::skeleton::graph::{Chain, CurveSkeleton};
 use glam::Vec3;
 
@@ -90,16 +91,14 @@ fn leg_bend(sk: &CurveSkeleton, i: usize) -> (f32, Vec3) {
     }
     let sagitta = leg
         .points_between(a, b)
-        .map(|p| (crate::geometry::closest_on_segment(p, pa, pb) - p).length())
+        .map(|p| segment_distance(p, pa, pb))
         .fold(0.0f32, f32::max);
     (sagitta / d, (pb - pa) / d)
 }
 
 /// Leg `i` from the pelvis junction to its toe tip.
 fn leg_to_tip(sk: &CurveSkeleton, i: usize) -> Polyline {
-    let mut pts = sk.chain_points(&sk.legs[i]);
-    pts.push(sk.tips[3 + i]);
-    Polyline::new(pts)
+    Polyline::new(sk.course_to_tip(&sk.legs[i], sk.tips[3 + i]))
 }
 
 /// The top of the head over the floor along `up`: the crown, found going up from the
@@ -123,14 +122,9 @@ pub fn head_top_height(points: &[Vec3], sk: &CurveSkeleton, up: Vec3) -> f32 {
         .iter()
         .map(|p| p.dot(up))
         .fold(f32::INFINITY, f32::min);
-    let line = |c: &Chain, tip: Vec3| {
-        let mut pts = sk.chain_points(c);
-        pts.push(tip);
-        pts
-    };
     // The head's own nodes only: its surface tip is a hand's top when one rests on it.
     let head = sk.chain_points(&sk.head);
-    let arms = [line(&sk.arms[0], sk.tips[1]), line(&sk.arms[1], sk.tips[2])];
+    let arms = [1, 2].map(|k| sk.course_to_tip(&sk.arms[k - 1], sk.tips[k]));
     let mut above: Vec<f32> = points
         .iter()
         .filter(|p| {
@@ -164,7 +158,7 @@ fn distance_to_line(p: Vec3, pts: &[Vec3]) -> f32 {
         [q] => (p - *q).length(),
         _ => pts
             .windows(2)
-            .map(|w| (crate::geometry::closest_on_segment(p, w[0], w[1]) - p).length())
+            .map(|w| segment_distance(p, w[0], w[1]))
             .fold(f32::INFINITY, f32::min),
     }
 }

@@ -493,6 +493,12 @@ impl CurveSkeleton {
             .chain(c.beyond.iter().copied())
             .collect()
     }
+    /// The chain's course ([`Self::chain_points`]) with its surface `tip` last.
+    pub fn course_to_tip(&self, c: &Chain, tip: Vec3) -> Vec<Vec3> {
+        let mut pts = self.chain_points(c);
+        pts.push(tip);
+        pts
+    }
     /// Rebuilds the edge list from the chains (consecutive nodes are joined).
     pub fn rebuild_edges(&mut self) {
         let mut edges: Vec<[usize; 2]> = Vec::new();
