@@ -9,7 +9,7 @@
 
 use crate::geometry::closest_on_segment;
 use crate::rig::{Bone, Rig};
-use crate::skeleton::voxel::Grid;
+use crate::skeleton::voxel::{neighbours26, Grid};
 use glam::{IVec3, Vec3};
 use rayon::prelude::*;
 
@@ -177,7 +177,8 @@ fn cut_between_limbs(grid: &Grid, inside: &mut [bool], limbs: &Limbs) -> Vec<boo
                 return false;
             }
             let c = grid.cell(i);
-            neighbours(c).any(|n| {
+            neighbours26().iter().any(|&(d, _)| {
+                let n = c + d;
                 grid.contains(n) && {
                     let j = grid.index(n);
                     let other = label[j];
@@ -297,13 +298,6 @@ const TET_EDGES: [IVec3; 7] = [
     IVec3::new(0, 1, 1),
     IVec3::new(1, 1, 1),
 ];
-
-/// The 26 cells around `c`.
-fn neighbours(c: IVec3) -> impl Iterator<Item = IVec3> {
-    (0..27)
-        .filter(|&k| k != 13)
-        .map(move |k| c + IVec3::new(k % 3 - 1, (k / 3) % 3 - 1, k / 9 - 1))
-}
 
 #[cfg(test)]
 mod tests {

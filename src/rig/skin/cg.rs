@@ -8,11 +8,9 @@
 
 use super::bones::MAX_JOINTS;
 use super::domain::{weighted_adjacency, Level};
+use super::transfer::{Lane, LANES};
 use rayon::prelude::*;
 
-/// Columns per lane.
-const LANES: usize = 8;
-type Lane = [f32; LANES];
 /// A node's columns, `W` lanes.
 type Row<const W: usize> = [Lane; W];
 /// Rows per parallel chunk (also the rows of each partial dot product).
