@@ -127,10 +127,16 @@ pub fn l1_median(points: &[Vec3]) -> Vec3 {
 /// Non-zero winding number rule (§4.3): the number of times the closed polygon winds
 /// around `p`; zero means `p` lies outside.
 pub fn winding_number(p: glam::Vec2, polygon: &[glam::Vec2]) -> i32 {
+    let n = polygon.len();
+    winding_of_edges(p, (0..n).map(|k| [polygon[k], polygon[(k + 1) % n]]))
+}
+
+/// The winding number around `p` of the closed curve made of the oriented `edges`, in
+/// any order: +1 for each edge crossing the ray from `p` towards +x from right to left
+/// (counter-clockwise), −1 for each crossing it the other way.
+pub fn winding_of_edges(p: glam::Vec2, edges: impl IntoIterator<Item = [glam::Vec2; 2]>) -> i32 {
     let mut wn = 0;
-    for k in 0..polygon.len() {
-        let a = polygon[k];
-        let b = polygon[(k + 1) % polygon.len()];
+    for [a, b] in edges {
         let side = (b - a).perp_dot(p - a);
         if a.y <= p.y {
             if b.y > p.y && side > 0.0 {

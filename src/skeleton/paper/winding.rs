@@ -3,24 +3,13 @@
 //! removed.
 
 use super::slices::ProjectedRegion;
+use crate::skeleton::regions;
 use glam::{Vec2, Vec3Swizzles};
 
-/// The winding number of the closed curve made of the oriented `edges` around `p`:
-/// +1 for each edge crossing the ray from `p` towards +x from right to left (counter-
-/// clockwise), −1 for each crossing it the other way.
+/// The winding number of the closed curve made of the oriented `edges` around `p`
+/// ([`regions::winding_of_edges`], the rule the geodesic mode has).
 pub fn winding_number(p: Vec2, edges: &[[Vec2; 2]]) -> i32 {
-    let mut wn = 0;
-    for [a, b] in edges {
-        let side = (*b - *a).perp_dot(p - *a);
-        if a.y <= p.y {
-            if b.y > p.y && side > 0.0 {
-                wn += 1;
-            }
-        } else if b.y <= p.y && side < 0.0 {
-            wn -= 1;
-        }
-    }
-    wn
+    regions::winding_of_edges(p, edges.iter().copied())
 }
 
 /// Whether each region's centre lies inside its outline (winding number non-zero).
