@@ -18,3 +18,4 @@ pub mod pipeline;
 pub mod rig;
 pub mod skeleton;
 pub mod surface;
+mod timing;

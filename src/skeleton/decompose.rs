@@ -145,12 +145,7 @@ pub(crate) fn decompose_peeled(
             points.len()
         )));
     }
-    let mut clock = std::time::Instant::now();
-    let mut timings: Vec<(&'static str, f64)> = Vec::new();
-    let mut tick = |what: &'static str| {
-        timings.push((what, clock.elapsed().as_secs_f64()));
-        clock = std::time::Instant::now();
-    };
+    let mut laps = crate::timing::Laps::start();
     let Normalised {
         pca,
         frame,
@@ -159,18 +154,18 @@ pub(crate) fn decompose_peeled(
         hi,
         extent,
     } = normalise(points)?;
-    tick("normalize (PCA, frame)");
+    laps.lap("normalize (PCA, frame)");
     let (grid, occ) = occupancy_grid(&local, lo, hi, extent, params);
-    tick("grid occupancy");
+    laps.lap("grid occupancy");
     let SolidBody {
         surface,
         solid,
         seams,
     } = solid_body(&grid, &occ, extent, &frame, seams)?;
-    tick("solid fill");
+    laps.lap("solid fill");
     check_closed(&grid, &surface, &solid)?;
     let depth = voxel::depth(&grid, &solid);
-    tick("depth");
+    laps.lap("depth");
     let thickness = slice::layer_thickness(extent, params.layers).max(grid.size * 1.8);
     let core: Vec<bool> = depth.iter().map(|&d| d > peel).collect();
     let solid = if peel > 0.0 {
@@ -179,7 +174,7 @@ pub(crate) fn decompose_peeled(
         core
     };
     let sliced = slice_solid(&grid, &solid, &depth, thickness, extent)?;
-    tick("layers and regions");
+    laps.lap("layers and regions");
     let Sliced {
         layers,
         regions,
@@ -200,7 +195,7 @@ pub(crate) fn decompose_peeled(
         root_region,
         leaves,
         seams,
-        timings,
+        timings: laps.into_vec(),
     })
 }
 
@@ -548,12 +543,7 @@ pub(crate) fn skeletonize_named(
         ..
     } = &stages;
     let (frame, extent, thickness) = (*frame, *extent, layers.thickness);
-    let mut clock = std::time::Instant::now();
-    let mut timings: Vec<(&'static str, f64)> = Vec::new();
-    let mut tick = |what: &'static str| {
-        timings.push((what, clock.elapsed().as_secs_f64()));
-        clock = std::time::Instant::now();
-    };
+    let mut laps = crate::timing::Laps::start();
     let rp = RefineParams {
         search_distance: thickness,
         search_step: params.search_step * extent,
@@ -564,7 +554,7 @@ pub(crate) fn skeletonize_named(
         tip_reach: 0.15 * extent,
     };
     let mut local_sk = refine::build_skeleton(regions, &topo, grid, solid, &stages.depth, &rp);
-    tick("connect and refine");
+    laps.lap("connect and refine");
 
     // Up: from the feet to the head. Front: the feet point forward.
     let last = |c: &graph::Chain| {
@@ -585,9 +575,9 @@ pub(crate) fn skeletonize_named(
     let height = hmax - hmin;
     let (front_l, front_confidence) = facing(&local_sk, up_l, height, grid, solid);
     refine::settle_neck(&mut local_sk, front_l, grid, solid, &stages.depth);
-    tick("up and front");
+    laps.lap("up and front");
     let mut stages = stages;
-    stages.timings.extend(timings);
+    stages.timings.extend(laps.into_vec());
     let facing = Facing {
         up: up_l,
         front: front_l,

@@ -60,12 +60,7 @@ pub fn reconstruct(
     rig: &Rig,
     faces: Option<usize>,
 ) -> Option<Surface> {
-    let mut clock = std::time::Instant::now();
-    let mut timings = Vec::with_capacity(6);
-    let mut lap = |name: &'static str| {
-        timings.push((name, clock.elapsed().as_secs_f64()));
-        clock = std::time::Instant::now();
-    };
+    let mut laps = crate::timing::Laps::start();
     // The body as the skeleton saw it: its depth is of the whole body (before a peel)
     // and follows any contact cut.
     let solid: Vec<bool> = stages.depth.iter().map(|&d| d > 0.0).collect();
@@ -77,7 +72,7 @@ pub fn reconstruct(
     }
     let local = stages.frame.points_to_local(points);
     let tree = kd_tree(&local);
-    lap("k-d tree");
+    laps.lap("k-d tree");
     let limbs = parts::Limbs::of_rig(rig, |p| stages.frame.to_local(p));
     let skin = |p: Vec3| {
         tree.nearest_one::<SquaredEuclidean>(&p.to_array())
@@ -85,9 +80,9 @@ pub fn reconstruct(
             .sqrt()
     };
     let cut = parts::separate(grid, &mut inside, &limbs, &skin);
-    lap("lattice and limbs");
+    laps.lap("lattice and limbs");
     let iso = tets::iso_surface(grid, &inside);
-    lap("marching tetrahedra");
+    laps.lap("marching tetrahedra");
     if iso.triangles.is_empty() {
         return None;
     }
@@ -142,12 +137,12 @@ pub fn reconstruct(
         .collect();
     span_holes(&mut positions, &rings, &pulled, &on_cut);
     taubin(&mut positions, &rings, 2);
-    lap("fit to the points");
+    laps.lap("fit to the points");
     let (positions, triangles) = match faces {
         Some(n) if n < iso.triangles.len() => simplify::simplify(&positions, &iso.triangles, n),
         _ => (positions, iso.triangles),
     };
-    lap("simplify");
+    laps.lap("simplify");
     // Coloured from the same points' tree when they are the ones fitted (a cloud within
     // --max-points), else from a tree of their own.
     let colors = colored.map(|(pts, c)| {
@@ -161,14 +156,14 @@ pub fn reconstruct(
         .iter()
         .map(|&p| stages.frame.to_input(p))
         .collect();
-    lap("colours");
+    laps.lap("colours");
     Some(Surface {
         geometry: Geometry {
             positions,
             triangles,
         },
         colors,
-        timings,
+        timings: laps.into_vec(),
     })
 }
 

@@ -114,12 +114,7 @@ pub fn skin_weights(geometry: &Geometry, rig: &Rig) -> Weights {
 /// solid, the bone territories and the graph, the heat solve, the transfer to the
 /// vertices).
 pub fn skin_weights_timed(geometry: &Geometry, rig: &Rig) -> (Weights, Vec<(&'static str, f64)>) {
-    let mut clock = std::time::Instant::now();
-    let mut timings = Vec::with_capacity(4);
-    let mut lap = |name: &'static str| {
-        timings.push((name, clock.elapsed().as_secs_f64()));
-        clock = std::time::Instant::now();
-    };
+    let mut laps = crate::timing::Laps::start();
     let n = geometry.positions.len();
     let (lo, hi) = bounds(&geometry.positions);
     let height = if rig.height.is_finite() && rig.height > 0.0 {
@@ -133,19 +128,19 @@ pub fn skin_weights_timed(geometry: &Geometry, rig: &Rig) -> (Weights, Vec<(&'st
         return (vec![[(0, 0.0); 4]; n], Vec::new());
     }
     let solid = Solid::new(geometry, height);
-    lap("voxel solid");
+    laps.lap("voxel solid");
     let domain = if geometry.is_mesh() && n <= DIRECT_LIMIT {
         mesh_domain(geometry, &bones, &solid, height)
     } else {
         proxy_domain(geometry, &bones, &solid, height)
     };
-    lap("bone territories and graph");
+    laps.lap("bone territories and graph");
     let node_weights = solve(&domain.level, &bones, height, 0);
-    lap("heat solve");
+    laps.lap("heat solve");
     let mut weights = transfer(geometry, &domain, &bones, &node_weights);
     junction::seams_to_trunk(&mut weights, &geometry.triangles, &bones);
-    lap("to the vertices");
-    (weights, timings)
+    laps.lap("to the vertices");
+    (weights, laps.into_vec())
 }
 
 #[cfg(test)]

@@ -126,12 +126,7 @@ impl Trace {
 /// Runs the paper's steps on `points` (any frame; the paper's up is the input's +y
 /// side of the main trend).
 pub fn trace(points: &[Vec3], params: &SkeletonParams) -> Result<Trace, SkeletonError> {
-    let mut clock = std::time::Instant::now();
-    let mut timings: Vec<(&'static str, f64)> = Vec::new();
-    let mut tick = |what: &'static str| {
-        timings.push((what, clock.elapsed().as_secs_f64()));
-        clock = std::time::Instant::now();
-    };
+    let mut laps = crate::timing::Laps::start();
     let (_, frame) = normalise::upright(points)?;
     let local = frame.points_to_local(points);
     let (y_min, y_max) = local
@@ -140,13 +135,13 @@ pub fn trace(points: &[Vec3], params: &SkeletonParams) -> Result<Trace, Skeleton
             (a.min(p.y), b.max(p.y))
         });
     let pp = paper_params(params, y_max - y_min);
-    tick("paper: normalise (PCA, upright)");
+    laps.lap("paper: normalise (PCA, upright)");
     let h = slices::thickness(y_min, y_max, pp.layers);
     let slice_of = slices::slice_of_points(&local, y_min, h, pp.layers);
     let regions = slices::projected_regions(&local, &slice_of, pp.layers, y_min, h, pp.grid_size);
-    tick("paper: slices and regions");
+    laps.lap("paper: slices and regions");
     let labels = labels::label_regions(&regions, &local, pp.layers, h);
-    tick("paper: reference layer and labels");
+    laps.lap("paper: reference layer and labels");
     let inside = winding::inside(&regions);
     let (initial, optimised, named) = match &labels {
         Some(l) => {
@@ -170,7 +165,7 @@ pub fn trace(points: &[Vec3], params: &SkeletonParams) -> Result<Trace, Skeleton
             Err("no slice holds a region".into()),
         ),
     };
-    tick("paper: connection, bifurcations, centralisation");
+    laps.lap("paper: connection, bifurcations, centralisation");
     Ok(Trace {
         frame,
         params: pp,
@@ -183,7 +178,7 @@ pub fn trace(points: &[Vec3], params: &SkeletonParams) -> Result<Trace, Skeleton
         initial,
         optimised,
         named,
-        timings,
+        timings: laps.into_vec(),
     })
 }
 
