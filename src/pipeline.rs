@@ -390,8 +390,13 @@ pub fn rig_file(path: &Path, opts: &RigOptions) -> Result<RigOutput> {
                 &r.rig,
                 opts.faces,
             );
-            timings.extend(built.3.iter().map(|(s, v)| (format!("surface: {s}"), *v)));
-            (built.0, built.1, built.2)
+            timings.extend(
+                built
+                    .timings
+                    .iter()
+                    .map(|(s, v)| (format!("surface: {s}"), *v)),
+            );
+            (built.geometry, built.look, built.from_points)
         } else {
             (geometry, appearance, None)
         };
@@ -426,28 +431,38 @@ fn surface_over(
     skeleton: &SkeletonResult,
     rig: &Rig,
     faces: Option<usize>,
-) -> (
-    Geometry,
-    Appearance,
-    Option<usize>,
-    Vec<(&'static str, f64)>,
-) {
+) -> Surfaced {
     let colours = look
         .colors
         .as_deref()
         .map(|c| (cloud.positions.as_slice(), c));
     match surface::reconstruct(slicing_points, colours, &skeleton.stages, rig, faces) {
-        Some(s) => (
-            s.geometry,
-            Appearance {
+        Some(s) => Surfaced {
+            geometry: s.geometry,
+            look: Appearance {
                 colors: s.colors,
                 ..look
             },
-            Some(cloud.positions.len()),
-            s.timings,
-        ),
-        None => (cloud, look, None, Vec::new()),
+            from_points: Some(cloud.positions.len()),
+            timings: s.timings,
+        },
+        None => Surfaced {
+            geometry: cloud,
+            look,
+            from_points: None,
+            timings: Vec::new(),
+        },
     }
+}
+
+/// What [`surface_over`] gives: the geometry to skin (the surface, or the cloud when
+/// none came out), its look, the number of points a surface was built over (none for
+/// the cloud itself) and the surface's steps' seconds.
+struct Surfaced {
+    geometry: Geometry,
+    look: Appearance,
+    from_points: Option<usize>,
+    timings: Vec<(&'static str, f64)>,
 }
 
 /// The map from the input frame to the output frame: p ↦ scale · R (p − origin) + offset.
