@@ -17,8 +17,10 @@ use crate::skeleton::graph::{Chain, CurveSkeleton};
 use glam::Vec3;
 
 /// Leg chain length (pelvis junction to the chain's end, along the skeleton) over standing
-/// height, and head + torso + leg chain length over standing height: both hold in any
-/// pose, unlike the extent along up (a crouch is shorter, a raised arm taller).
+/// height, and head (to its top) + torso + leg chain length over standing height: both
+/// hold in any pose, unlike the extent along up (a crouch is shorter, a raised arm
+/// taller). The body's share measures 1.136 (median; 1.11–1.19 from the 10th to the
+/// 90th percentile) on the 24 dev meshes and clouds.
 const LEG_CHAIN: f32 = 0.645;
 const BODY_CHAIN: f32 = 1.14;
 
@@ -55,7 +57,9 @@ pub fn stature(sk: &CurveSkeleton, head_top_height: f32, up: Vec3) -> f32 {
     }
     let len = |c: &Chain| chain_polyline(sk, c).length();
     let leg = 0.5 * (len(&sk.legs[0]) + len(&sk.legs[1]));
-    let body = len(&sk.head) + len(&sk.torso) + leg;
+    // The head to its top: its chain stops inside the skull.
+    let head = Polyline::new(sk.course_to_tip(&sk.head, sk.tips[0])).length();
+    let body = head + len(&sk.torso) + leg;
     let mut e = [head_top_height, leg / LEG_CHAIN, body / BODY_CHAIN];
     e.sort_by(f32::total_cmp);
     e[1]

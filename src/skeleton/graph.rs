@@ -460,10 +460,10 @@ impl CurveSkeleton {
     }
     /// Length of a chain from its first node to `tip`, through its points beyond.
     pub fn chain_length(&self, c: &Chain, tip: Vec3) -> f32 {
-        let mut pts = self.chain_points(c);
-        pts.extend(c.beyond.iter().copied());
-        pts.push(tip);
-        pts.windows(2).map(|w| (w[1] - w[0]).length()).sum()
+        self.course_to_tip(c, tip)
+            .windows(2)
+            .map(|w| (w[1] - w[0]).length())
+            .sum()
     }
     /// Each arm's length, shoulder to fingertip.
     pub fn arm_lengths(&self) -> [f32; 2] {
@@ -621,5 +621,22 @@ mod tests {
             .collect();
         let four = identify(&regions, 0, &ends, true, None).unwrap_err();
         assert!(!four.shapeless, "{}", four.message);
+    }
+
+    #[test]
+    fn a_chain_is_measured_through_its_points_beyond_once() {
+        let mut sk = crate::rig::stick::stick_skeleton(&crate::rig::stick::FREE_ARM);
+        let arm = sk.arms[0].clone();
+        let tip = sk.tips[1];
+        let before = sk.chain_length(&arm, tip);
+        // Two finger points beyond the hand, in line with the tip: the course grows by
+        // what they add, not by a second pass over them.
+        let end = sk.chain_points(&arm).last().copied().unwrap_or(Vec3::ZERO);
+        let ahead = (tip - end).normalize_or_zero();
+        let mut fingers = arm.clone();
+        fingers.beyond = vec![end + ahead * 0.01, end + ahead * 0.02];
+        sk.arms[0] = fingers.clone();
+        let after = sk.chain_length(&fingers, tip);
+        assert!((after - before).abs() < 1e-4, "{before} -> {after}");
     }
 }

@@ -29,8 +29,9 @@ pub(super) fn limb_checks(sk: &CurveSkeleton, height: f32) -> Vec<Check> {
         / (root_radius(sk, &sk.arms[0]) + root_radius(sk, &sk.arms[1])).max(f32::MIN_POSITIVE);
     vec![
         // Legs are alike within a few per cent; their chains, read through bent knees
-        // and over feet, 0.70–1.00 on right rigs. A chain that lost its thigh to the
-        // torso or its shin to the other leg measures 0.26–0.63.
+        // and over feet, 0.74–1.00 on the 342 right rigs of every set here. A chain
+        // that lost its thigh to the torso or its shin to the other leg measures
+        // 0.26–0.63.
         at_least(
             "legs_alike",
             legs_alike,
@@ -38,11 +39,12 @@ pub(super) fn limb_checks(sk: &CurveSkeleton, height: f32) -> Vec<Check> {
             0.9,
             format!("the shorter leg {:.0} % of the longer", 100.0 * legs_alike),
         ),
-        // A leg runs from the pelvis to the toe tip: 0.60–0.70 of the standing height
-        // standing, 0.52–0.60 through a knee raised or a foot set on the other knee
-        // (the chain cuts the bend). A chain that crosses a folded knee where the calf
-        // presses on the thigh has lost the knee's loop: 0.44–0.45, its knee 17–26 %
-        // of the height off (a foot on the other knee, a short heavy body).
+        // A leg runs from the pelvis to the toe tip: 0.51–0.78 of the standing height
+        // on the 342 right rigs here, the low end through a knee raised or a foot set
+        // on the other knee (the chain cuts the bend). A chain that crosses a folded
+        // knee where the calf presses on the thigh has lost the knee's loop: below
+        // 0.46, its knee 17–26 % of the height off (a foot on the other knee, a short
+        // heavy body).
         at_least(
             "legs_long_enough",
             shorter_leg,
@@ -63,10 +65,9 @@ pub(super) fn limb_checks(sk: &CurveSkeleton, height: f32) -> Vec<Check> {
                 100.0 * arms_to_legs
             ),
         ),
-        // An arm runs from the torso to the fingertips: 0.515–1.07 of the longer leg
-        // on the right rigs here (one 5,000-point scan's 0.45 is refused); a chain that
-        // stops at the elbow or the wrist (its hand fused to a hip or a thigh and cut
-        // away) measures 0.25–0.49.
+        // An arm runs from the torso to the fingertips: 0.54–0.95 of the longer leg
+        // on the 342 right rigs here; a chain that stops at the elbow or the wrist (its
+        // hand fused to a hip or a thigh and cut away) measures 0.25–0.49.
         at_least(
             "arms_reach_the_hands",
             shorter_arm,

@@ -118,6 +118,46 @@ pub(super) fn straighten_head(head: &mut Candidates, skull: Option<(Vec3, f32)>)
     true
 }
 
+/// The head is rigid past the skull's centre too: the cross-sections over the crown
+/// are small rings whose centres curl back and aside over the dome (on the dev meshes
+/// the last nodes ended 3–5 cm behind the top). So the line goes on straight from the
+/// skull's centre (`line[0]`) along the neck-to-skull axis while the cells stay deep
+/// (1.5 cells or more), at the candidates' own spacing; the tip then lies ahead of it,
+/// where the axis leaves the head. `radii` are the candidates' radii, the last kept for
+/// the new points.
+pub(super) fn straight_to_crown(
+    body: &Body,
+    neck: Vec3,
+    line: &mut Vec<Vec3>,
+    radii: &mut Vec<f32>,
+) {
+    let (grid, depth) = (body.grid, body.depth);
+    let Some(&skull) = line.first() else {
+        return;
+    };
+    let axis = (skull - neck).normalize_or_zero();
+    if axis == Vec3::ZERO || line.len() < 2 {
+        return;
+    }
+    let spacing: f32 =
+        line.windows(2).map(|w| (w[1] - w[0]).length()).sum::<f32>() / (line.len() - 1) as f32;
+    let step = spacing.max(grid.size);
+    let deep = |q: Vec3| grid.cell_of(q).is_some_and(|c| depth[grid.index(c)] >= 1.5);
+    let r_last = radii.last().copied().unwrap_or(0.0);
+    let mut straight = vec![skull];
+    let mut r = vec![radii.first().copied().unwrap_or(r_last)];
+    for k in 1..=256 {
+        let q = skull + axis * step * k as f32;
+        if !deep(q) {
+            break;
+        }
+        straight.push(q);
+        r.push(radii.get(k).copied().unwrap_or(r_last));
+    }
+    *line = straight;
+    *radii = r;
+}
+
 /// Where the cervical spine lies between the nape (0) and the throat (1). The spine
 /// runs behind the airway, not through the neck's centre: on the 24 MakeHuman dev
 /// bodies the neck joint sits at 0.23–0.41 of the neck's front–back depth (median
@@ -270,5 +310,36 @@ mod tests {
         settle_neck(&mut sk, Vec3::Z, &grid, &solid, &depth);
         let after: Vec<Vec3> = sk.nodes.iter().map(|n| n.position).collect();
         assert_eq!(before, after);
+    }
+
+    #[test]
+    fn the_head_line_goes_on_straight_past_the_skull() {
+        let (_, grid, solid, depth) = neck_and_skull();
+        let regions = Vec::new();
+        let body = Body {
+            regions: &regions,
+            grid: &grid,
+            solid: &solid,
+            depth: &depth,
+        };
+        // From the skull's centre the candidates curl back over the dome.
+        let mut line = vec![
+            Vec3::new(0.0, 0.9, 0.0),
+            Vec3::new(0.0, 0.96, -0.03),
+            Vec3::new(0.0, 1.0, -0.09),
+        ];
+        let mut radii = vec![0.2, 0.15, 0.05];
+        straight_to_crown(&body, Vec3::new(0.0, 0.5, 0.0), &mut line, &mut radii);
+        assert_eq!(line.len(), radii.len());
+        assert!(line.len() >= 3, "{line:?}");
+        for p in &line {
+            assert!(p.x.abs() < 1e-6 && p.z.abs() < 1e-6, "off the axis: {p}");
+            let c = grid.cell_of(*p).map(|c| grid.index(c));
+            assert!(c.is_some_and(|i| depth[i] >= 1.5), "not deep: {p}");
+        }
+        // It ends within two cells of the deep cells' end (the ball's top at 1.1,
+        // less 1.5 cells), not where the curl ended.
+        let top = line.last().map_or(0.0, |p| p.y);
+        assert!(top > 1.1 - 0.03 - 0.04, "ends at {top}");
     }
 }

@@ -181,12 +181,16 @@ fn join_branches(
         }
         let mut line = centre_across(body.grid, body.solid, &b.points, &b.radii, params.band);
         centralise::smooth(&mut line, params.smoothing);
+        let mut radii = b.radii.clone();
+        if straight {
+            head::straight_to_crown(body, torso[start], &mut line, &mut radii);
+        }
         let beyond = if k > 0 {
             tips::split_thin_end(body, params, &mut line)
         } else {
             Vec::new()
         };
-        for (pp, rr) in line.iter().zip(&b.radii) {
+        for (pp, rr) in line.iter().zip(&radii) {
             chain.push(nodes.len());
             nodes.push(SkeletonNode {
                 position: *pp,
