@@ -166,7 +166,8 @@ fn limb_shape(a: Vec3, b: Vec3, c: Vec3) -> (f32, f32) {
 /// or more on 136 right rigs, hands on the head included): hands on the head or arms
 /// pressed to the sides whose chains end early give 11–14 %, the hand 11–16 % off. A
 /// thigh is about as long as the shin (0.73–1.29 on right rigs); a knee placed
-/// down the shin makes it 1.45–2.1.
+/// down the shin makes it 1.45–2.1, and one put at the hip 0.10–0.25 (the shorter
+/// thigh 0.72–1.11× its shin on 191 right rigs).
 pub(super) fn bend_checks(rig: &Rig) -> Vec<Check> {
     let (h, pos) = height_and_pos(rig);
     let shape = |[a, b, c]: [Bone; 3]| limb_shape(pos(a), pos(b), pos(c));
@@ -178,10 +179,9 @@ pub(super) fn bend_checks(rig: &Rig) -> Vec<Check> {
             fold = fold.min(shape(arm).0);
         }
     }
-    let thigh = Bone::LEGS
-        .map(|leg| shape(leg).1)
-        .into_iter()
-        .fold(0.0f32, f32::max);
+    let thighs = Bone::LEGS.map(|leg| shape(leg).1);
+    let thigh = thighs.into_iter().fold(0.0f32, f32::max);
+    let short_thigh = thighs.into_iter().fold(f32::INFINITY, f32::min);
     // The upper arm over the forearm, the one furthest from 1 (as a factor either way).
     let arm_ratio = Bone::ARMS
         .map(|arm| shape(arm).1)
@@ -225,6 +225,16 @@ pub(super) fn bend_checks(rig: &Rig) -> Vec<Check> {
             1.4,
             1.1,
             format!("a thigh {thigh:.2}× its shin"),
+        ),
+        // A knee put at the hip: the leg's chain that crosses a folded knee (a foot
+        // set on the other knee) from the foot straight back to the pelvis reaches the
+        // shin's length only there (the thigh 0.0–0.1× its shin).
+        at_least(
+            "thighs_not_shorter_than_half_the_shins",
+            short_thigh,
+            0.5,
+            0.7,
+            format!("a thigh {short_thigh:.2}× its shin"),
         ),
     ]
 }

@@ -506,7 +506,7 @@ mod tests {
     }
 
     #[test]
-    fn a_folded_forearm_a_slid_elbow_a_short_arm_and_a_knee_down_the_shin_fail() {
+    fn a_folded_forearm_a_slid_elbow_a_short_arm_and_a_knee_off_its_place_fail() {
         let (_, _, _, rig) = stick_body();
         let bends = |r: &Rig| {
             bend_checks(r)
@@ -539,6 +539,13 @@ mod tests {
         let (ph, pf) = (rig.joints[hip].position, rig.joints[f].position);
         low_knee.joints[k].position = ph.lerp(pf, 0.7);
         assert_eq!(bends(&low_knee), ["thighs_as_long_as_shins"]);
+        // A knee put at the hip (a chain across a folded knee).
+        let mut high_knee = rig.clone();
+        high_knee.joints[k].position = ph.lerp(pf, 0.08);
+        assert_eq!(
+            bends(&high_knee),
+            ["thighs_not_shorter_than_half_the_shins"]
+        );
         // An elbow slid a quarter of the way down from the shoulder, then three quarters.
         let (ps, ph) = (rig.joints[s].position, rig.joints[hd].position);
         for t in [0.25, 0.75] {
