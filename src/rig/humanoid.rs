@@ -220,7 +220,14 @@ fn read_limb(pl: &Polyline, spec: &LimbSpec, h: f32) -> Limb {
             s_end = s;
         }
     }
-    let s_mid_nominal = s_end + lower * h;
+    // The lower bone's length in a straight line from the end joint: a chain that
+    // wavers along a shin lying on the floor is longer than the shin (a kneeling scan:
+    // 0.52 of arc for a 0.42 shin, the knee put 17 % of the height short of its bend).
+    let s_mid_nominal = if spec.corner {
+        pl.arc_at_distance(s_end, lower * h)
+    } else {
+        s_end + lower * h
+    };
     // The bend is looked for around the nominal middle joint only: the limb's
     // far end curves into the body at the junction, which is no elbow or knee.
     let window = 0.35 * lower * h;

@@ -103,6 +103,30 @@ impl Polyline {
         *self.pts.last().unwrap_or(&start)
     }
 
+    /// The arc length past `s0` at which the polyline first lies `d` away from its point
+    /// at `s0` in a straight line (its length when it never does): a rigid bone's
+    /// length along a chain that wavers, where arc length would overshoot.
+    pub(crate) fn arc_at_distance(&self, s0: f32, d: f32) -> f32 {
+        let p0 = self.at(s0);
+        let mut prev = (s0, 0.0f32);
+        for (i, &s) in self.cum.iter().enumerate() {
+            if s <= s0 {
+                continue;
+            }
+            let dist = (self.pts[i] - p0).length();
+            if dist >= d {
+                let t = if dist > prev.1 {
+                    (d - prev.1) / (dist - prev.1)
+                } else {
+                    0.0
+                };
+                return prev.0 + (s - prev.0) * t;
+            }
+            prev = (s, dist);
+        }
+        self.length()
+    }
+
     /// The point of strongest bend between arc lengths `lo` and `hi`, with the bend's
     /// depth (distance from the chord) — for elbows and knees.
     pub(crate) fn bend(&self, lo: f32, hi: f32) -> (f32, f32) {
@@ -142,6 +166,22 @@ pub(crate) fn closest_on(pl: &Polyline, q: Vec3) -> Option<Vec3> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_bone_is_measured_in_a_straight_line_along_a_wavering_chain() {
+        // A zigzag of 0.1 steps across a line along x: 0.5 along x takes more arc.
+        let pts: Vec<Vec3> = (0..=20)
+            .map(|i| Vec3::new(0.05 * i as f32, if i % 2 == 0 { 0.0 } else { 0.03 }, 0.0))
+            .collect();
+        let pl = Polyline::new(pts);
+        let s = pl.arc_at_distance(0.0, 0.5);
+        assert!(s > 0.55, "arc {s}");
+        assert!(((pl.at(s) - pl.at(0.0)).length() - 0.5).abs() < 0.02);
+        // From part-way along, and past the end.
+        let s2 = pl.arc_at_distance(s, 0.25);
+        assert!(((pl.at(s2) - pl.at(s)).length() - 0.25).abs() < 0.02);
+        assert_eq!(pl.arc_at_distance(0.0, 5.0), pl.length());
+    }
 
     #[test]
     fn polyline_arc_length_and_bend() {
