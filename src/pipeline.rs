@@ -90,7 +90,9 @@ pub fn skeleton_of(
     params: &SkeletonParams,
 ) -> Result<(Vec<Vec3>, SkeletonResult)> {
     let pts = slicing_points_within(g, params.max_points);
-    let r = skeleton::extract_parted(&pts, &|| surface_seams(g, &pts), params, &mut |_| true)
+    let r = skeleton::extract_parted(&pts, &|| surface_seams(g, &pts), params, &mut |_| {
+        skeleton::Verdict::Passed(1.0)
+    })
         .map_err(|e| Error::bad_input(path, refusal(pts.len(), e.0)))?;
     Ok((pts, r))
 }
@@ -303,9 +305,10 @@ pub fn rig_of(path: &Path, geometry: &Geometry, opts: &RigOptions) -> Result<Rig
     let t = Instant::now();
     let pts = slicing_points_within(geometry, opts.params.max_points);
     let sampled = t.elapsed().as_secs_f64();
-    // The rigs the self-check saw: the one that passed is taken (extraction stops at
-    // it); the first offered is the one returned when none passed.
-    let (mut first, mut accepted) = (None, None);
+    // The rigs the self-check saw: the surest that passed is taken (extraction stops
+    // at a sure one, as `skeleton::readings` does); the first offered is the one
+    // returned when none passed.
+    let (mut first, mut accepted, mut surest) = (None, None, f32::NEG_INFINITY);
     let (mut rigs, mut rig_seconds) = (0usize, 0.0f64);
     let t = Instant::now();
     let sk = skeleton::extract_parted(
@@ -317,14 +320,18 @@ pub fn rig_of(path: &Path, geometry: &Geometry, opts: &RigOptions) -> Result<Rig
             let assembled = assemble(geometry, &pts, sk, opts);
             rigs += 1;
             rig_seconds += t.elapsed().as_secs_f64();
-            let passed = assembled.2.passed();
+            let (passed, sure) = (assembled.2.passed(), assembled.2.sureness());
             if first.is_none() {
                 first = Some(assembled.clone());
             }
-            if passed {
+            if !passed {
+                return skeleton::Verdict::Rejected;
+            }
+            if sure > surest {
+                surest = sure;
                 accepted = Some(assembled);
             }
-            passed
+            skeleton::Verdict::Passed(sure)
         },
     )
     .map_err(|e| Error::bad_input(path, refusal(pts.len(), e.0)))?;

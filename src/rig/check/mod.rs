@@ -87,6 +87,17 @@ impl RigCheck {
     pub fn failed(&self) -> impl Iterator<Item = &Check> {
         self.checks.iter().filter(|c| !c.passed)
     }
+    /// How surely the rig's shape passes, 0 to 1: the product of the shape checks'
+    /// scores, so that several narrow margins count against it more than one. The
+    /// points' density is left out: it says how sure the joints are, not whether this
+    /// reading of the shape is right, and it changes with the reading's grid.
+    pub fn sureness(&self) -> f32 {
+        self.checks
+            .iter()
+            .filter(|c| c.name != DENSITY)
+            .map(|c| c.score)
+            .product()
+    }
     /// The failed checks in one line: "name (detail), name (detail)".
     pub fn reason(&self) -> String {
         self.failed()
@@ -351,6 +362,9 @@ fn head_up_check(rig: &Rig, up: Vec3) -> Check {
     )
 }
 
+/// The check of the points' density, which only lowers the confidence.
+const DENSITY: &str = "point_density";
+
 /// Points per cell of the body's outer layer: a sparse cloud places joints less surely
 /// (at 15,000 points a hip can be 10 % off), which only the confidence says.
 fn density_check(ev: &Evidence) -> Check {
@@ -363,7 +377,7 @@ fn density_check(ev: &Evidence) -> Check {
         .max(1);
     let density = ev.points as f32 / shell as f32;
     at_least(
-        "point_density",
+        DENSITY,
         density,
         0.0,
         3.0,
