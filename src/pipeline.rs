@@ -309,7 +309,8 @@ pub fn rig_of(path: &Path, geometry: &Geometry, opts: &RigOptions) -> Result<Rig
     // at a sure one, as `skeleton::readings` does); the first offered is the one
     // returned when none passed.
     let (mut first, mut accepted, mut surest) = (None, None, f32::NEG_INFINITY);
-    let (mut rigs, mut rig_seconds) = (0usize, 0.0f64);
+    // Each rig built, timed, with its reading and its verdict (for `-v`).
+    let mut rigs: Vec<(String, f64)> = Vec::new();
     let t = Instant::now();
     let sk = skeleton::extract_parted(
         &pts,
@@ -318,9 +319,21 @@ pub fn rig_of(path: &Path, geometry: &Geometry, opts: &RigOptions) -> Result<Rig
         &mut |sk| {
             let t = Instant::now();
             let assembled = assemble(geometry, &pts, sk, opts);
-            rigs += 1;
-            rig_seconds += t.elapsed().as_secs_f64();
             let (passed, sure) = (assembled.2.passed(), assembled.2.sureness());
+            let verdict = if passed {
+                let narrow: Vec<String> = (assembled.2.checks.iter())
+                    .filter(|c| c.score < 0.9)
+                    .map(|c| format!("{} {:.2}", c.name, c.score))
+                    .collect();
+                format!("passed, sure {sure:.2} ({})", narrow.join(", "))
+            } else {
+                let failed: Vec<&str> = assembled.2.failed().map(|c| c.name).collect();
+                format!("failed {}", failed.join(", "))
+            };
+            rigs.push((
+                format!("rig and self-check: {} — {verdict}", sk.reading),
+                t.elapsed().as_secs_f64(),
+            ));
             if first.is_none() {
                 first = Some(assembled.clone());
             }
@@ -354,6 +367,7 @@ pub fn rig_of(path: &Path, geometry: &Geometry, opts: &RigOptions) -> Result<Rig
     // is the readings tried before it (and their rigs, timed apart).
     let stages = &sk.stages.timings;
     let inside: f64 = stages.iter().map(|(_, v)| v).sum();
+    let rig_seconds: f64 = rigs.iter().map(|(_, v)| v).sum();
     let mut timings = vec![
         ("sample the surface".to_string(), sampled),
         (
@@ -362,13 +376,7 @@ pub fn rig_of(path: &Path, geometry: &Geometry, opts: &RigOptions) -> Result<Rig
         ),
     ];
     timings.extend(stages.iter().map(|(s, v)| (s.to_string(), *v)));
-    timings.push((
-        format!(
-            "rig and self-check ({rigs} {})",
-            if rigs == 1 { "rig" } else { "rigs" }
-        ),
-        rig_seconds,
-    ));
+    timings.extend(rigs);
     Ok(Rigged {
         slicing_points: pts,
         skeleton: sk,

@@ -220,11 +220,8 @@ fn read_limb(pl: &Polyline, spec: &LimbSpec, h: f32) -> Limb {
             s_end = s;
         }
     }
-    // The lower bone's length in a straight line from the end joint: a chain that
-    // wavers along a shin lying on the floor is longer than the shin (a kneeling scan:
-    // 0.52 of arc for a 0.42 shin, the knee put 17 % of the height short of its bend).
     let s_mid_nominal = if spec.corner {
-        pl.arc_at_distance(s_end, lower * h)
+        knee_nominal(pl, s_end, lower * h)
     } else {
         s_end + lower * h
     };
@@ -265,6 +262,24 @@ fn read_limb(pl: &Polyline, spec: &LimbSpec, h: f32) -> Limb {
         tip: pl.at(0.0),
         mid_conf: conf,
     }
+}
+
+/// Where the knee is looked for, as arc length along a leg's chain from the toe: at a
+/// deep bend half to one and a half nominal shins up from the ankle at `s_end`, if
+/// there is one (a knee bent hard: a shorter shin than the nominal `shin` leaves the
+/// straight distance unreached, tree pose); else the shin's length in a straight line
+/// from the ankle, since a chain that wavers along a shin lying on the floor is
+/// longer than the shin (a kneeling scan: 0.52 of arc for a 0.42 shin, the knee put
+/// 17 % of the height short of its bend by arc length).
+fn knee_nominal(pl: &Polyline, s_end: f32, shin: f32) -> f32 {
+    let (lo, hi) = (s_end + 0.5 * shin, (s_end + 1.5 * shin).min(pl.length()));
+    if hi > lo {
+        let (s, depth) = pl.bend(lo, hi);
+        if depth > 0.12 * shin {
+            return s;
+        }
+    }
+    pl.arc_at_distance(s_end, shin)
 }
 
 /// The elbow where the forearm's axis and the upper arm's meet, for an arm bent by

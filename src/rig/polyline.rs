@@ -104,11 +104,15 @@ impl Polyline {
     }
 
     /// The arc length past `s0` at which the polyline first lies `d` away from its point
-    /// at `s0` in a straight line (its length when it never does): a rigid bone's
-    /// length along a chain that wavers, where arc length would overshoot.
+    /// at `s0` in a straight line: a rigid bone's length along a chain that wavers,
+    /// where arc length would overshoot. A chain that folds back before (a knee bent
+    /// past a right angle with its shin shorter than `d`: the thigh runs back towards
+    /// the ankle) gives its farthest point instead, once it has come back by `d / 6`
+    /// (more than a waver); one that does neither gives its length.
     pub(crate) fn arc_at_distance(&self, s0: f32, d: f32) -> f32 {
         let p0 = self.at(s0);
         let mut prev = (s0, 0.0f32);
+        let mut farthest = (s0, 0.0f32);
         for (i, &s) in self.cum.iter().enumerate() {
             if s <= s0 {
                 continue;
@@ -121,6 +125,11 @@ impl Polyline {
                     0.0
                 };
                 return prev.0 + (s - prev.0) * t;
+            }
+            if dist > farthest.1 {
+                farthest = (s, dist);
+            } else if dist < farthest.1 - d / 6.0 {
+                return farthest.0;
             }
             prev = (s, dist);
         }
@@ -181,6 +190,19 @@ mod tests {
         let s2 = pl.arc_at_distance(s, 0.25);
         assert!(((pl.at(s2) - pl.at(s)).length() - 0.25).abs() < 0.02);
         assert_eq!(pl.arc_at_distance(0.0, 5.0), pl.length());
+    }
+
+    #[test]
+    fn a_chain_folded_back_short_of_the_distance_gives_its_fold() {
+        // A shin of 0.4 then a thigh folded back along it at 30°: never 0.5 from the
+        // ankle; the knee is the fold.
+        let knee = Vec3::new(0.4, 0.0, 0.0);
+        let back = Vec3::new(-(30f32.to_radians().cos()), 30f32.to_radians().sin(), 0.0);
+        let mut pts: Vec<Vec3> = (0..=8).map(|i| knee * (i as f32 / 8.0)).collect();
+        pts.extend((1..=8).map(|i| knee + back * (0.05 * i as f32)));
+        let pl = Polyline::new(pts);
+        let s = pl.arc_at_distance(0.0, 0.5);
+        assert!((s - 0.4).abs() < 1e-4, "arc {s}");
     }
 
     #[test]

@@ -66,7 +66,7 @@ pub(super) fn facing(
         let pts: Vec<Vec3> = sk.chain_points(leg);
         let Some(&tip) = pts.last() else { continue };
         if let Some(ankle) = ankle_of(&pts, tip, up, height) {
-            vote += flat(tip - ankle).dot(front_line) / (0.07 * height);
+            vote += foot_vote(flat(tip - ankle), front_line, height);
             vote += knee_vote(&pts, ankle, front_line, height);
         }
     }
@@ -82,6 +82,20 @@ fn ankle_of(leg: &[Vec3], tip: Vec3, up: Vec3, height: f32) -> Option<Vec3> {
         .rev()
         .find(|p| p.dot(up) - tip_h > 0.07 * height)
         .copied()
+}
+
+/// What the leg's end says of the front: the toes reach forward from the ankle. An end
+/// longer across `up` than any foot (a fifth of the height; the ankle-to-toe length
+/// is about a ninth) is the shin and foot lying along the floor, kneeling: the knee is
+/// the chain's last point that high, and a knee bends the shin back, so it votes the
+/// other way. `foot` is the end across `up`, from the ankle to the tip.
+fn foot_vote(foot: Vec3, front_line: Vec3, height: f32) -> f32 {
+    let along = foot.dot(front_line) / (0.07 * height);
+    if foot.length() > 0.2 * height {
+        -along
+    } else {
+        along
+    }
 }
 
 /// A bent knee points forward, whatever the pose: the chain's point farthest from the
@@ -181,5 +195,15 @@ mod tests {
             .map(|k| v(0.0, 0.9 - 0.04 * k as f32, 0.001))
             .collect();
         assert_eq!(knee_vote(&straight, straight[18], front, 1.7), 0.0);
+    }
+
+    #[test]
+    fn a_foot_votes_for_where_it_points_and_a_shin_on_the_floor_against() {
+        let h = 1.7;
+        // Standing: the toes 0.11 of the height ahead of the ankle.
+        assert!(foot_vote(Vec3::Z * 0.11 * h, Vec3::Z, h) > 1.0);
+        // Kneeling: from the knee, shin and foot 0.35 of the height back along the floor.
+        assert!(foot_vote(-Vec3::Z * 0.35 * h, Vec3::Z, h) > 3.0);
+        assert!(foot_vote(Vec3::Z * 0.35 * h, Vec3::Z, h) < -3.0);
     }
 }

@@ -108,7 +108,7 @@ pub enum Verdict {
 /// after it are tried too and the surest is taken. A reading can pass narrowly while
 /// wrong (an arm chain that stops at the elbow still reaches half a leg), and which
 /// narrow reading comes first is chance; the surest of all is not.
-pub const SURE: f32 = 0.5;
+pub const SURE: f32 = 0.25;
 
 /// [`extract`], where each skeleton found is offered to `accept` (the rig's self-check)
 /// and a rejected or narrowly passing one makes the next attempt run (finer grids,
