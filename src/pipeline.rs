@@ -93,7 +93,7 @@ pub fn skeleton_of(
     let r = skeleton::extract_parted(&pts, &|| surface_seams(g, &pts), params, &mut |_| {
         skeleton::Verdict::Passed(1.0)
     })
-        .map_err(|e| Error::bad_input(path, refusal(pts.len(), e.0)))?;
+    .map_err(|e| Error::bad_input(path, refusal(pts.len(), e.0)))?;
     Ok((pts, r))
 }
 
@@ -319,7 +319,7 @@ pub fn rig_of(path: &Path, geometry: &Geometry, opts: &RigOptions) -> Result<Rig
         &mut |sk| {
             let t = Instant::now();
             let assembled = assemble(geometry, &pts, sk, opts);
-            let (passed, sure) = (assembled.2.passed(), assembled.2.sureness());
+            let (passed, sure) = (assembled.2.passed(), assembled.2.sureness);
             let verdict = if passed {
                 let narrow: Vec<String> = (assembled.2.checks.iter())
                     .filter(|c| c.score < 0.9)

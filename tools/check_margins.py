@@ -92,11 +92,14 @@ def main():
     if fronts:
         print("front error: median %.1f°, worst %s" % (fronts[len(fronts) // 2][0],
               ", ".join("%s %.0f°" % (n, e) for e, n in fronts[::-1][:5])))
-    conf = [(r["check"]["confidence"], r["max"]) for r in rows if r.get("check")]
-    for lo, hi in ((0, 5), (5, 10), (10, 15), (15, 1000)):
-        v = sorted(c for c, m in conf if lo < m <= hi)
-        if v:
-            print("worst joint %3d-%3d %%: %3d rigs, confidence median %.2f, max %.2f" % (lo, hi, len(v), v[len(v) // 2], v[-1]))
+    for key in ("confidence", "sureness"):
+        conf = [(r["check"].get(key, float("nan")), r["max"]) for r in rows
+                if r.get("check") and all(x["passed"] for x in r["check"]["checks"])]
+        for lo, hi in ((0, 5), (5, 10), (10, 15), (15, 1000)):
+            v = sorted(c for c, m in conf if lo < m <= hi)
+            if v:
+                print("passing rigs, worst joint %3d-%3d %%: %3d, %s min %.4f, 5th %.4f, median %.2f, max %.2f"
+                      % (lo, hi, len(v), key, v[0], v[len(v) // 20], v[len(v) // 2], v[-1]))
 
 
 if __name__ == "__main__":

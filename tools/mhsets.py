@@ -1,6 +1,6 @@
 """Hard-pose and scanner-effect test sets of MakeHuman bodies, with ground truth.
 
-    .venv/bin/python tools/mhsets.py GIT_DIR OUT [--only SUBSTR] [--png]
+    .venv/bin/python tools/mhsets.py GIT_DIR OUT [--only SUBSTR] [--png] [--heldout]
 
 GIT_DIR is a bare git snapshot of makehumancommunity/makehuman (CC0 assets). This reuses
 ../shared/tools/mhgen.py (the generator of ../shared/data/humans: assets, shape targets,
@@ -70,6 +70,26 @@ BODIES = {
                  M + "universal-male-young-maxmuscle-averageweight.target": 1.0,
                  M + "proportions/male-young-maxmuscle-averageweight-idealproportions.target": 0.8},
 }
+
+
+# Held out (--heldout): four more bodies, in poses that need no fitting to the body, for
+# checking rules on bodies they were not tuned on. Bodies: tall_woman (young Caucasian
+# woman, thin, tall), old_woman (old African woman, heavy), small_man (young Caucasian
+# man, thin, short), big_man (young African man, muscular and heavy).
+HELDOUT_BODIES = {
+    "tall_woman": {M + "caucasian-female-young.target": 1.0,
+                   M + "universal-female-young-averagemuscle-minweight.target": 0.7,
+                   M + "height/female-young-averagemuscle-minweight-maxheight.target": 0.5},
+    "old_woman": {M + "african-female-old.target": 1.0,
+                  M + "universal-female-old-averagemuscle-maxweight.target": 0.6},
+    "small_man": {M + "caucasian-male-young.target": 1.0,
+                  M + "universal-male-young-minmuscle-minweight.target": 0.6,
+                  M + "height/male-young-minmuscle-minweight-minheight.target": 0.4},
+    "big_man": {M + "african-male-young.target": 1.0,
+                M + "universal-male-young-maxmuscle-maxweight.target": 0.7},
+}
+HELDOUT_POSES = ["apose", "walk", "arms_forward", "one_arm_up", "knee_up", "bow", "kneel",
+                 "seated"]
 
 
 def sym(left, centre=None):
@@ -202,8 +222,10 @@ def rng_for(*key):
 def make(git, assets, body, pose, cache={}):
     """The posed body in metres, its lowest point on the floor of its A-pose."""
     mhgen.SHAPES["dev"].update(BODIES)         # build() reads these two tables
+    mhgen.SHAPES["dev"].update(HELDOUT_BODIES)
     key = body + "/" + pose
-    mhgen.POSES[key] = {**POSES.get(pose, {}), **FITTED.get(pose, {}).get(body, {})}
+    shared = POSES[pose] if pose in POSES else mhgen.POSES[pose]
+    mhgen.POSES[key] = {**shared, **FITTED.get(pose, {}).get(body, {})}
     if body not in cache:
         A = mhgen.build(git, assets, body, "apose")[0] * 0.1    # mhgen's own A-pose: {}
         cache[body] = (float(A[:, 1].min()), float(A[:, 1].max() - A[:, 1].min()))
@@ -339,15 +361,26 @@ def main():
     ap.add_argument("git"); ap.add_argument("out")
     ap.add_argument("--only", default="", help="keep the cases whose names contain this")
     ap.add_argument("--png", action="store_true", help="also write OUT/png/NAME.png")
+    ap.add_argument("--heldout", action="store_true",
+                    help="write only OUT/heldout: HELDOUT_BODIES x HELDOUT_POSES")
     a = ap.parse_args()
     assets = mhgen.load_assets(a.git)
-    poses_dir = os.path.join(a.out, "poses")
+    if a.heldout:
+        write_poses(a, assets, "heldout", HELDOUT_BODIES, HELDOUT_POSES)
+        return
+    write_poses(a, assets, "poses", BODIES, POSED)
+    write_scanner(a, assets)
+
+
+def write_poses(a, assets, folder, bodies, poses):
+    """OUT/FOLDER: each body in each pose, as mesh, cloud and scan, with its truth."""
+    poses_dir = os.path.join(a.out, folder)
     os.makedirs(poses_dir, exist_ok=True)
     if a.png:
         os.makedirs(os.path.join(a.out, "png"), exist_ok=True)
     index = []
-    for body in BODIES:
-        for pose in POSED:
+    for body in bodies:
+        for pose in poses:
             name = "%s_%s" % (body, pose)
             if a.only not in name:
                 continue
@@ -364,9 +397,13 @@ def main():
             if a.png:
                 render(os.path.join(a.out, "png", name + ".png"), P, F, labels, gt)
             index.append(name)
-            print("poses", name, "height %.3f" % height, flush=True)
+            print(folder, name, "height %.3f" % height, flush=True)
     with open(os.path.join(poses_dir, "cases.txt"), "w") as f:
         f.write("".join(n + "\n" for n in index))
+
+
+def write_scanner(a, assets):
+    """OUT/scanner/EFFECT: the A-poses and the SCANNED cases under each scanner effect."""
     done = {e: [] for e in EFFECTS}
     for body, pose in [(b, "apose") for b in BODIES] + SCANNED:
         name = "%s_%s" % (body, pose)

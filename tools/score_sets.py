@@ -5,7 +5,7 @@
 Runs ../shared/eval/score.py (rig with `--frame input --naming vrm`, no --allow-doubtful)
 on data/humans (scan, cloud, mesh), data/rigged, and, where they exist under --sets
 (default /work/sets), the sets made by tools/variants.py (DIR/variants), tools/mhsets.py
-(DIR/poses, DIR/scanner/EFFECT) and tools/mhclothes.py (DIR/clothed) — then prints one row per set: cases, refused (exit 2),
+(DIR/poses, DIR/scanner/EFFECT; DIR/heldout with --heldout) and tools/mhclothes.py (DIR/clothed) — then prints one row per set: cases, refused (exit 2),
 written with a joint more than 15 % of the height off (a silent failure: the worst bug),
 joint error median, PCK@5 and PCK@10 over the written rigs and over all cases (a refusal
 counts as a miss there, as score.py counts it). Per-case rows go to OUT/NAME.json.
@@ -36,6 +36,8 @@ def sets(base):
             yield "variants_%s_%s" % (name, inp), os.path.join(v, name), inp
     for inp in ("scan", "mesh", "cloud"):
         yield "poses_" + inp, os.path.join(base, "poses"), inp
+    for inp in ("scan", "mesh", "cloud"):
+        yield "heldout_" + inp, os.path.join(base, "heldout"), inp
     for inp in ("scan", "mesh"):
         yield "clothed_" + inp, os.path.join(base, "clothed"), inp
     scanner = os.path.join(base, "scanner")

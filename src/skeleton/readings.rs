@@ -92,7 +92,9 @@ pub fn extract(
     seams: &[Seam],
     params: &SkeletonParams,
 ) -> Result<SkeletonResult, SkeletonError> {
-    extract_parted(points, &|| seams.to_vec(), params, &mut |_| Verdict::Passed(1.0))
+    extract_parted(points, &|| seams.to_vec(), params, &mut |_| {
+        Verdict::Passed(1.0)
+    })
 }
 
 /// What the rig's self-check says of a reading's skeleton.

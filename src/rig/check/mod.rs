@@ -78,6 +78,9 @@ pub struct RigCheck {
     pub checks: Vec<Check>,
     /// 0 to 1: the weakest check's score.
     pub confidence: f32,
+    /// 0 to 1: how surely the rig's shape passes ([`RigCheck::sureness_of`]); the
+    /// readings of a scan are chosen by it.
+    pub sureness: f32,
 }
 
 impl RigCheck {
@@ -91,10 +94,10 @@ impl RigCheck {
     /// scores, so that several narrow margins count against it more than one. The
     /// points' density is left out: it says how sure the joints are, not whether this
     /// reading of the shape is right, and it changes with the reading's grid.
-    pub fn sureness(&self) -> f32 {
-        self.checks
+    pub fn sureness_of(checks: &[Check]) -> f32 {
+        checks
             .iter()
-            .filter(|c| c.name != DENSITY)
+            .filter(|c| c.name != DENSITY && c.name != TOGETHER)
             .map(|c| c.score)
             .product()
     }
@@ -178,9 +181,15 @@ pub fn check_rig(rig: &Rig, ev: &Evidence) -> RigCheck {
     checks.extend(bend_checks(rig));
     checks.extend(ev.user_up.map(|u| head_up_check(rig, u)));
     checks.push(bones_reach_the_body(rig, &ev.body));
+    let sureness = RigCheck::sureness_of(&checks);
+    checks.push(margins_together(sureness));
     checks.push(density_check(ev));
     let confidence = checks.iter().map(|c| c.score).fold(1.0f32, f32::min);
-    RigCheck { checks, confidence }
+    RigCheck {
+        checks,
+        confidence,
+        sureness,
+    }
 }
 
 /// The rig's height (never zero) and a joint's position (NaN when it has none).
@@ -362,6 +371,23 @@ fn head_up_check(rig: &Rig, up: Vec3) -> Check {
     )
 }
 
+/// The check of the other checks' margins together.
+const TOGETHER: &str = "margins_together";
+
+/// Several checks near their limits at once: each passes, but a right rig is rarely
+/// narrow on many (the product of the shape checks' scores, `sureness`, was at least
+/// 0.022 on 342 right rigs of every set; a tree pose's leg chain run from the foot to
+/// the pelvis, 26 % off, 0.0008: five checks narrow at once).
+fn margins_together(sureness: f32) -> Check {
+    at_least(
+        TOGETHER,
+        sureness,
+        0.01,
+        0.1,
+        format!("the checks' margins multiply to {sureness:.3}"),
+    )
+}
+
 /// The check of the points' density, which only lowers the confidence.
 const DENSITY: &str = "point_density";
 
@@ -401,6 +427,24 @@ mod tests {
         let c = at_most("z", 0.25, 1.0, 0.0, String::new());
         assert!(c.passed);
         assert!((c.score - 0.75).abs() < 1e-6);
+    }
+
+    #[test]
+    fn many_narrow_margins_fail_together_and_density_does_not_count() {
+        let narrow = |name| at_least(name, 0.3, 0.0, 1.0, String::new());
+        // Three checks each at 0.3 of their margin: 0.027 together, passes.
+        let three: Vec<Check> = vec![narrow("a"), narrow("b"), narrow("c")];
+        let s = RigCheck::sureness_of(&three);
+        assert!((s - 0.027).abs() < 1e-4 && margins_together(s).passed);
+        // Five at once: 0.0024, fails.
+        let mut five = three.clone();
+        five.extend([narrow("d"), narrow("e")]);
+        assert!(!margins_together(RigCheck::sureness_of(&five)).passed);
+        // The points' density and the check itself are left out of the product.
+        let mut with = three.clone();
+        with.push(at_least(DENSITY, 0.0, 0.0, 3.0, String::new()));
+        with.push(at_least(TOGETHER, 0.0, 0.01, 0.1, String::new()));
+        assert_eq!(RigCheck::sureness_of(&with), s);
     }
 
     /// The stick figure of the humanoid tests with a solid of 6 cm around every edge,
