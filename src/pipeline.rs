@@ -90,10 +90,8 @@ pub fn skeleton_of(
     params: &SkeletonParams,
 ) -> Result<(Vec<Vec3>, SkeletonResult)> {
     let pts = slicing_points_within(g, params.max_points);
-    let r = skeleton::extract_parted(&pts, &|| surface_seams(g, &pts), params, &mut |_| {
-        skeleton::Verdict::Passed(1.0)
-    })
-    .map_err(|e| Error::bad_input(path, refusal(pts.len(), e.0)))?;
+    let r = skeleton::extract_parted(&pts, &|| surface_seams(g, &pts), params, &mut |_| true)
+        .map_err(|e| Error::bad_input(path, refusal(pts.len(), e.0)))?;
     Ok((pts, r))
 }
 
@@ -305,10 +303,9 @@ pub fn rig_of(path: &Path, geometry: &Geometry, opts: &RigOptions) -> Result<Rig
     let t = Instant::now();
     let pts = slicing_points_within(geometry, opts.params.max_points);
     let sampled = t.elapsed().as_secs_f64();
-    // The rigs the self-check saw: the surest that passed is taken (extraction stops
-    // at a sure one, as `skeleton::readings` does); the first offered is the one
-    // returned when none passed.
-    let (mut first, mut accepted, mut surest) = (None, None, f32::NEG_INFINITY);
+    // The rigs the self-check saw: the one that passed is taken (extraction stops at
+    // it); the first offered is the one returned when none passed.
+    let (mut first, mut accepted) = (None, None);
     // Each rig built, timed, with its reading and its verdict (for `-v`).
     let mut rigs: Vec<(String, f64)> = Vec::new();
     let t = Instant::now();
@@ -337,14 +334,10 @@ pub fn rig_of(path: &Path, geometry: &Geometry, opts: &RigOptions) -> Result<Rig
             if first.is_none() {
                 first = Some(assembled.clone());
             }
-            if !passed {
-                return skeleton::Verdict::Rejected;
-            }
-            if sure > surest {
-                surest = sure;
+            if passed {
                 accepted = Some(assembled);
             }
-            skeleton::Verdict::Passed(sure)
+            passed
         },
     )
     .map_err(|e| Error::bad_input(path, refusal(pts.len(), e.0)))?;

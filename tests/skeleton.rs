@@ -5,7 +5,7 @@ mod common;
 use common::*;
 use glam::{Quat, Vec3};
 use slicerig::pipeline::slicing_points;
-use slicerig::skeleton::{extract, extract_accepted, Reading, SkeletonParams, Verdict};
+use slicerig::skeleton::{extract, SkeletonParams};
 
 fn skeleton_of(path: &std::path::Path) -> slicerig::skeleton::SkeletonResult {
     let g = load(path);
@@ -31,34 +31,6 @@ fn samples_give_a_tree_with_five_ends_inside_the_body() {
         assert!(r.front.dot(Vec3::Z) > 0.9, "{name}: front {}", r.front);
         assert_eq!(r.unit, "m");
     }
-}
-
-/// Readings that pass only narrowly do not stop the search: every reading is tried and
-/// the surest taken (the earlier of equals); a sure one stops it at once.
-#[test]
-fn the_surest_of_narrow_readings_is_taken_and_a_sure_one_stops_the_search() {
-    let pts = slicing_points(&load(&samples().join("scan.ply")));
-    let params = SkeletonParams::default();
-    // Each offered reading gets the next sureness of `plan`; returns the readings
-    // offered and the one returned.
-    let run = |plan: &[f32]| {
-        let mut seen: Vec<Reading> = Vec::new();
-        let r = extract_accepted(&pts, &params, &mut |sk| {
-            seen.push(sk.reading);
-            Verdict::Passed(plan.get(seen.len() - 1).copied().unwrap_or(0.0))
-        })
-        .expect("sample");
-        (seen, r.reading)
-    };
-    let (all, _) = run(&[0.1; 16]);
-    assert!(all.len() >= 3, "only {} readings offered", all.len());
-    // The second of three narrow readings is the surest: taken after all were tried.
-    let (seen, kept) = run(&[0.2, 0.4, 0.3, 0.1, 0.1, 0.1, 0.1, 0.1]);
-    assert_eq!(seen.len(), all.len());
-    assert_eq!(kept, all[1]);
-    // A sure second reading stops the search there.
-    let (seen, kept) = run(&[0.2, 0.9, 0.3]);
-    assert_eq!((seen.len(), kept), (2, all[1]));
 }
 
 /// Distance from `p` to the nearest edge of the skeleton.

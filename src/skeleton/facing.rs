@@ -65,10 +65,8 @@ pub(super) fn facing(
     for leg in &sk.legs {
         let pts: Vec<Vec3> = sk.chain_points(leg);
         let Some(&tip) = pts.last() else { continue };
-        if let Some(knee) = mid_knee_vote(&pts, front_line, height) {
-            vote += knee;
-        } else if let Some(ankle) = ankle_of(&pts, tip, up, height) {
-            vote += flat(tip - ankle).dot(front_line) / (0.07 * height);
+        if let Some(ankle) = ankle_of(&pts, tip, up, height) {
+            vote += foot_vote(flat(tip - ankle), front_line, height);
             vote += knee_vote(&pts, ankle, front_line, height);
         }
     }
@@ -86,29 +84,18 @@ fn ankle_of(leg: &[Vec3], tip: Vec3, up: Vec3, height: f32) -> Option<Vec3> {
         .copied()
 }
 
-/// A knee bent hard, read on the whole leg: the chain's point farthest from the line
-/// from the hip to the toe tip, when it lies in the middle of the chain (a quarter to
-/// three quarters of its length) and more than 6 % of the height off that line, is
-/// the knee, and it points forward: kneeling (the shins along the floor, where the
-/// ankle is not where the chain first rises above the toes, so the toes' rule reads the
-/// shin as a foot and votes back), seated, a knee raised. A standing leg's farthest
-/// point is its heel, at the chain's end, and leaves the vote to the feet. Counted as
-/// [`knee_vote`] counts; `None` when the leg has no such knee.
-fn mid_knee_vote(leg: &[Vec3], front_line: Vec3, height: f32) -> Option<f32> {
-    let (&hip, &tip) = (leg.first()?, leg.last()?);
-    let mut arc = vec![0.0f32; leg.len()];
-    for i in 1..leg.len() {
-        arc[i] = arc[i - 1] + (leg[i] - leg[i - 1]).length();
+/// What the leg's end says of the front: the toes reach forward from the ankle. An end
+/// longer across `up` than any foot (a fifth of the height; the ankle-to-toe length
+/// is about a ninth) is the shin and foot lying along the floor, kneeling: the knee is
+/// the chain's last point that high, and a knee bends the shin back, so it votes the
+/// other way. `foot` is the end across `up`, from the ankle to the tip.
+fn foot_vote(foot: Vec3, front_line: Vec3, height: f32) -> f32 {
+    let along = foot.dot(front_line) / (0.07 * height);
+    if foot.length() > 0.2 * height {
+        -along
+    } else {
+        along
     }
-    let total = *arc.last()?;
-    let (i, bend) = leg
-        .iter()
-        .enumerate()
-        .map(|(i, &p)| (i, p - crate::geometry::closest_on_segment(p, hip, tip)))
-        .max_by(|a, b| a.1.length().total_cmp(&b.1.length()))?;
-    let t = arc[i] / total.max(f32::MIN_POSITIVE);
-    ((0.25..=0.75).contains(&t) && bend.length() > 0.06 * height)
-        .then(|| bend.dot(front_line) / (0.03 * height))
 }
 
 /// A bent knee points forward, whatever the pose: the chain's point farthest from the
@@ -211,23 +198,12 @@ mod tests {
     }
 
     #[test]
-    fn a_knee_bent_through_the_floor_points_forward_and_a_heel_says_nothing() {
-        let v = Vec3::new;
+    fn a_foot_votes_for_where_it_points_and_a_shin_on_the_floor_against() {
         let h = 1.7;
-        // Kneeling: the hip 0.45 up, the thigh down to the knee on the floor (a little
-        // ahead), the shin and foot back along the floor to the toe tip.
-        let mut kneel: Vec<Vec3> = (0..=10)
-            .map(|k| v(0.0, 0.45 - 0.04 * k as f32, 0.01 * k as f32))
-            .collect();
-        kneel.extend((1..=12).map(|k| v(0.0, 0.05 - 0.003 * k as f32, 0.1 - 0.05 * k as f32)));
-        let k = mid_knee_vote(&kneel, Vec3::Z, h).expect("a knee");
-        assert!(k > 3.0, "{k}");
-        // Standing: straight down to the ankle, the foot forward: its farthest point
-        // from the hip-to-toe line is the heel, at the end.
-        let mut stand: Vec<Vec3> = (0..=16)
-            .map(|k| v(0.0, 0.9 - 0.05 * k as f32, 0.0))
-            .collect();
-        stand.extend((1..=4).map(|k| v(0.0, 0.1 - 0.02 * k as f32, 0.04 * k as f32)));
-        assert_eq!(mid_knee_vote(&stand, Vec3::Z, h), None);
+        // Standing: the toes 0.11 of the height ahead of the ankle.
+        assert!(foot_vote(Vec3::Z * 0.11 * h, Vec3::Z, h) > 1.0);
+        // Kneeling: from the knee, shin and foot 0.35 of the height back along the floor.
+        assert!(foot_vote(-Vec3::Z * 0.35 * h, Vec3::Z, h) > 3.0);
+        assert!(foot_vote(Vec3::Z * 0.35 * h, Vec3::Z, h) < -3.0);
     }
 }

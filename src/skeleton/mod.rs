@@ -57,4 +57,4 @@ pub use decompose::{
     cut_contacts, decompose, reslice, skeletonize, SkeletonError, SkeletonParams, SkeletonResult,
     Stages,
 };
-pub use readings::{extract, extract_accepted, extract_parted, Reading, Verdict};
+pub use readings::{extract, extract_accepted, extract_parted, Reading};

@@ -2,9 +2,7 @@
 //! apart. The body as it is is read first; when its rig fails the self-check, the scan
 //! is read again: cut along the surface's seams, on finer grids, peeled, with contacts
 //! in the region tree cut, with the head named without its width rule. The first
-//! reading whose rig passes surely is taken; when the rigs that pass do so only
-//! narrowly, every reading is tried and the surest taken. Which one it was travels
-//! with the skeleton.
+//! reading whose rig passes is taken; which one it was travels with the skeleton.
 
 use crate::skeleton::decompose::{
     cut_contacts, decompose_peeled, local_up, name_extremities, reslice, skeletonize_named,
@@ -92,35 +90,17 @@ pub fn extract(
     seams: &[Seam],
     params: &SkeletonParams,
 ) -> Result<SkeletonResult, SkeletonError> {
-    extract_parted(points, &|| seams.to_vec(), params, &mut |_| {
-        Verdict::Passed(1.0)
-    })
+    extract_parted(points, &|| seams.to_vec(), params, &mut |_| true)
 }
-
-/// What the rig's self-check says of a reading's skeleton.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Verdict {
-    /// Some check failed.
-    Rejected,
-    /// Every check passed; how surely, 0 to 1 (the checks' margins).
-    Passed(f32),
-}
-
-/// A passing reading at least this sure is taken at once; below it, the readings
-/// after it are tried too and the surest is taken. A reading can pass narrowly while
-/// wrong (an arm chain that stops at the elbow still reaches half a leg), and which
-/// narrow reading comes first is chance; the surest of all is not.
-pub const SURE: f32 = 0.25;
 
 /// [`extract`], where each skeleton found is offered to `accept` (the rig's self-check)
-/// and a rejected or narrowly passing one makes the next attempt run (finer grids,
-/// peeling, contact cuts). The first sure skeleton is returned, else the surest that
-/// passed; when every skeleton found is rejected, the first of them, for the caller to
-/// report why.
+/// and a rejected one makes the next attempt run (finer grids, peeling, contact cuts).
+/// When every skeleton found is rejected, the first of them is returned, for the caller
+/// to report why.
 pub fn extract_accepted(
     points: &[Vec3],
     params: &SkeletonParams,
-    accept: &mut dyn FnMut(&SkeletonResult) -> Verdict,
+    accept: &mut dyn FnMut(&SkeletonResult) -> bool,
 ) -> Result<SkeletonResult, SkeletonError> {
     extract_parted(points, &Vec::new, params, accept)
 }
@@ -149,7 +129,7 @@ pub fn extract_parted(
     points: &[Vec3],
     seams: &dyn Fn() -> Vec<Seam>,
     params: &SkeletonParams,
-    accept: &mut dyn FnMut(&SkeletonResult) -> Verdict,
+    accept: &mut dyn FnMut(&SkeletonResult) -> bool,
 ) -> Result<SkeletonResult, SkeletonError> {
     // The paper's method reads the scan once, as it is: no seams, no other readings.
     if params.slicing == Slicing::Horizontal {
@@ -161,7 +141,6 @@ pub fn extract_parted(
     let mut attempts = Attempts {
         accept,
         rejected: None,
-        narrow: None,
         first_error: None,
         fallback: None,
     };
@@ -201,13 +180,10 @@ pub fn extract_parted(
 /// What the readings found so far.
 struct Attempts<'a> {
     /// The rig's self-check.
-    accept: &'a mut dyn FnMut(&SkeletonResult) -> Verdict,
+    accept: &'a mut dyn FnMut(&SkeletonResult) -> bool,
     /// The first skeleton the self-check rejected. Once there is one, the attempts after
     /// it only look for a better one: their own failures no longer refuse the scan.
     rejected: Option<SkeletonResult>,
-    /// The surest skeleton that passed, but not surely (below [`SURE`]), and how sure;
-    /// the earlier of equals.
-    narrow: Option<(f32, SkeletonResult)>,
     /// The first error, reported when no reading gives a skeleton.
     first_error: Option<SkeletonError>,
     /// The first skeleton named without the head's width rule (see [`keep_relaxed`]).
@@ -215,43 +191,29 @@ struct Attempts<'a> {
 }
 
 impl Attempts<'_> {
-    /// `r`, read as `reading`, when the self-check accepts it surely; else it is kept
-    /// as the surest narrow pass or as the first rejected, if it is either.
+    /// `r`, read as `reading`, when the self-check accepts it; else it is kept as the
+    /// first rejected, if it is.
     fn offer(&mut self, mut r: SkeletonResult, reading: Reading) -> Option<SkeletonResult> {
         r.reading = reading;
-        match (self.accept)(&r) {
-            Verdict::Passed(sure) if sure >= SURE => Some(r),
-            Verdict::Passed(sure) => {
-                if self.narrow.as_ref().is_none_or(|(best, _)| sure > *best) {
-                    self.narrow = Some((sure, r));
-                }
-                None
-            }
-            Verdict::Rejected => {
-                self.rejected.get_or_insert(r);
-                None
-            }
+        if (self.accept)(&r) {
+            return Some(r);
         }
+        self.rejected.get_or_insert(r);
+        None
     }
 
     /// Whether nothing came of the readings yet: a failure now refuses the scan.
     fn none_yet(&self) -> bool {
-        self.first_error.is_none() && self.rejected.is_none() && self.narrow.is_none()
+        self.first_error.is_none() && self.rejected.is_none()
     }
 
-    /// When no reading passed surely: the surest narrow pass; else the relaxed naming
-    /// is the last reading; then the first rejected skeleton; then the first error.
+    /// When every reading failed: the relaxed naming is the last reading; then the
+    /// first rejected skeleton; then the first error.
     fn finish(mut self) -> Result<SkeletonResult, SkeletonError> {
-        if let Some((_, r)) = self.narrow.take() {
-            return Ok(r);
-        }
         if let Some(r) = self.fallback.take().and_then(|r| {
             let reading = r.reading;
             self.offer(r, reading)
         }) {
-            return Ok(r);
-        }
-        if let Some((_, r)) = self.narrow.take() {
             return Ok(r);
         }
         self.rejected.ok_or_else(|| {

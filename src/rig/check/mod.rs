@@ -78,8 +78,8 @@ pub struct RigCheck {
     pub checks: Vec<Check>,
     /// 0 to 1: the weakest check's score.
     pub confidence: f32,
-    /// 0 to 1: how surely the rig's shape passes ([`RigCheck::sureness_of`]); the
-    /// readings of a scan are chosen by it.
+    /// 0 to 1: how surely the rig's shape passes ([`RigCheck::sureness_of`]), which
+    /// `margins_together` checks.
     pub sureness: f32,
 }
 
@@ -375,14 +375,15 @@ fn head_up_check(rig: &Rig, up: Vec3) -> Check {
 const TOGETHER: &str = "margins_together";
 
 /// Several checks near their limits at once: each passes, but a right rig is rarely
-/// narrow on many (the product of the shape checks' scores, `sureness`, was at least
-/// 0.022 on 342 right rigs of every set; a tree pose's leg chain run from the foot to
-/// the pelvis, 26 % off, 0.0008: five checks narrow at once).
+/// narrow on many. The product of the shape checks' scores (`sureness`) was at least
+/// 0.022 on 342 right rigs of every set, and the limit lies below that: a tree pose's
+/// leg chain run from the foot to the pelvis (26 % off) had 0.0008, five checks narrow
+/// at once; an arm chain stopped at the chest (a hand 15.8 % off) 0.010.
 fn margins_together(sureness: f32) -> Check {
     at_least(
         TOGETHER,
         sureness,
-        0.01,
+        0.015,
         0.1,
         format!("the checks' margins multiply to {sureness:.3}"),
     )

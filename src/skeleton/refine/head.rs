@@ -122,7 +122,9 @@ pub(super) fn straighten_head(head: &mut Candidates, skull: Option<(Vec3, f32)>)
 /// are small rings whose centres curl back and aside over the dome (on the dev meshes
 /// the last nodes ended 3–5 cm behind the top). So the line goes on straight from the
 /// skull's centre (`line[0]`) along the neck-to-skull axis while the cells stay deep
-/// (1.5 cells or more), at the candidates' own spacing; the tip then lies ahead of it,
+/// (2.5 cells or more: a cloud's solid stands proud of the skin, and at 1.5 a bowed
+/// head's line left the mesh at the crown), at the candidates' own spacing; the tip
+/// then lies ahead of it,
 /// where the axis leaves the head. `radii` are the candidates' radii, the last kept for
 /// the new points.
 pub(super) fn straight_to_crown(
@@ -142,7 +144,7 @@ pub(super) fn straight_to_crown(
     let spacing: f32 =
         line.windows(2).map(|w| (w[1] - w[0]).length()).sum::<f32>() / (line.len() - 1) as f32;
     let step = spacing.max(grid.size);
-    let deep = |q: Vec3| grid.cell_of(q).is_some_and(|c| depth[grid.index(c)] >= 1.5);
+    let deep = |q: Vec3| grid.cell_of(q).is_some_and(|c| depth[grid.index(c)] >= 2.5);
     let r_last = radii.last().copied().unwrap_or(0.0);
     let mut straight = vec![skull];
     let mut r = vec![radii.first().copied().unwrap_or(r_last)];
