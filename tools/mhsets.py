@@ -73,7 +73,8 @@ BODIES = {
 
 
 # Held out (--heldout): four more bodies, in poses that need no fitting to the body, for
-# checking rules on bodies they were not tuned on. Bodies: tall_woman (young Caucasian
+# checking rules on bodies they were not tuned on (OUT/heldout, and four of the poses
+# through every scanner effect in OUT/heldout_scanner/EFFECT). Bodies: tall_woman (young Caucasian
 # woman, thin, tall), old_woman (old African woman, heavy), small_man (young Caucasian
 # man, thin, short), big_man (young African man, muscular and heavy).
 HELDOUT_BODIES = {
@@ -90,6 +91,7 @@ HELDOUT_BODIES = {
 }
 HELDOUT_POSES = ["apose", "walk", "arms_forward", "one_arm_up", "knee_up", "bow", "kneel",
                  "seated"]
+HELDOUT_SCANNED = ["apose", "bow", "kneel", "seated"]   # also through every scanner effect
 
 
 def sym(left, centre=None):
@@ -367,9 +369,11 @@ def main():
     assets = mhgen.load_assets(a.git)
     if a.heldout:
         write_poses(a, assets, "heldout", HELDOUT_BODIES, HELDOUT_POSES)
+        cases = [(b, p) for b in HELDOUT_BODIES for p in HELDOUT_SCANNED]
+        write_scanner(a, assets, "heldout_scanner", cases)
         return
     write_poses(a, assets, "poses", BODIES, POSED)
-    write_scanner(a, assets)
+    write_scanner(a, assets, "scanner", [(b, "apose") for b in BODIES] + SCANNED)
 
 
 def write_poses(a, assets, folder, bodies, poses):
@@ -402,26 +406,26 @@ def write_poses(a, assets, folder, bodies, poses):
         f.write("".join(n + "\n" for n in index))
 
 
-def write_scanner(a, assets):
-    """OUT/scanner/EFFECT: the A-poses and the SCANNED cases under each scanner effect."""
+def write_scanner(a, assets, folder, cases):
+    """OUT/FOLDER/EFFECT: the (body, pose) cases under each scanner effect."""
     done = {e: [] for e in EFFECTS}
-    for body, pose in [(b, "apose") for b in BODIES] + SCANNED:
+    for body, pose in cases:
         name = "%s_%s" % (body, pose)
         if a.only not in name:
             continue
         P, F, gt, labels, height, floor = make(a.git, assets, body, pose)
         base = mhgen.scan(P, F, SAMPLES, rng_for(name, "scan"), height)
         for e in EFFECTS:
-            d = os.path.join(a.out, "scanner", e)
+            d = os.path.join(a.out, folder, e)
             os.makedirs(d, exist_ok=True)
             mhgen.write_ply(os.path.join(d, name + "_scan.ply"),
                             effect(e, name, P, F, labels, height, floor, base))
             write_truth(os.path.join(d, name + ".joints.json"), name, body, pose, height, gt)
             done[e].append(name)
-        print("scanner", name, flush=True)
+        print(folder, name, flush=True)
     for e, names in done.items():
         if names:
-            with open(os.path.join(a.out, "scanner", e, "cases.txt"), "w") as f:
+            with open(os.path.join(a.out, folder, e, "cases.txt"), "w") as f:
                 f.write("".join(n + "\n" for n in names))
 
 

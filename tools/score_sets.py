@@ -40,10 +40,11 @@ def sets(base):
         yield "heldout_" + inp, os.path.join(base, "heldout"), inp
     for inp in ("scan", "mesh"):
         yield "clothed_" + inp, os.path.join(base, "clothed"), inp
-    scanner = os.path.join(base, "scanner")
-    if os.path.isdir(scanner):
-        for effect in sorted(os.listdir(scanner)):
-            yield "scanner_" + effect, os.path.join(scanner, effect), "scan"
+    for folder in ("scanner", "heldout_scanner"):
+        scanner = os.path.join(base, folder)
+        if os.path.isdir(scanner):
+            for effect in sorted(os.listdir(scanner)):
+                yield folder + "_" + effect, os.path.join(scanner, effect), "scan"
 
 
 def summary(rows):
