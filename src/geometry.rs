@@ -103,6 +103,38 @@ pub fn segment_distance(p: Vec3, a: Vec3, b: Vec3) -> f32 {
     (closest_on_segment(p, a, b) - p).length()
 }
 
+/// Disjoint sets over `0..n` (union–find with path halving). Each set's root is its
+/// smallest member, so a set's name does not depend on the order of the unions.
+#[derive(Clone, Debug)]
+pub struct DisjointSets {
+    root: Vec<u32>,
+}
+
+impl DisjointSets {
+    pub fn new(n: usize) -> Self {
+        DisjointSets {
+            root: (0..n as u32).collect(),
+        }
+    }
+    /// The smallest member of `x`'s set.
+    pub fn find(&mut self, x: usize) -> usize {
+        let mut x = x as u32;
+        while self.root[x as usize] != x {
+            self.root[x as usize] = self.root[self.root[x as usize] as usize];
+            x = self.root[x as usize];
+        }
+        x as usize
+    }
+    /// Joins the sets of `a` and `b`; whether they were apart.
+    pub fn union(&mut self, a: usize, b: usize) -> bool {
+        let (a, b) = (self.find(a), self.find(b));
+        if a != b {
+            self.root[a.max(b)] = a.min(b) as u32;
+        }
+        a != b
+    }
+}
+
 /// Each vertex's neighbours along a mesh's triangle edges, sorted, each once (a
 /// triangle with an index out of range is left out).
 #[derive(Clone, Debug, Default)]
@@ -168,5 +200,21 @@ impl PartialOrd for MinDist {
 impl Ord for MinDist {
     fn cmp(&self, o: &Self) -> Ordering {
         o.0.total_cmp(&self.0).then(o.1.cmp(&self.1))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn disjoint_sets_are_named_by_their_smallest_member() {
+        let mut d = DisjointSets::new(6);
+        assert!(d.union(4, 2));
+        assert!(d.union(5, 4));
+        assert!(!d.union(2, 5));
+        assert!(d.union(1, 0));
+        assert_eq!([d.find(5), d.find(4), d.find(2)], [2, 2, 2]);
+        assert_eq!((d.find(0), d.find(1), d.find(3)), (0, 0, 3));
     }
 }

@@ -327,20 +327,12 @@ pub fn map_skeleton(clip: &Clip) -> Result<BoneMap, String> {
 fn extremities(tree: &Tree, size: f32) -> Result<Vec<usize>, String> {
     let n = tree.parent.len();
     let leaves: Vec<usize> = (0..n).filter(|&j| tree.children[j].is_empty()).collect();
-    let mut group: Vec<usize> = (0..leaves.len()).collect();
-    fn find(g: &mut [usize], mut i: usize) -> usize {
-        while g[i] != i {
-            g[i] = g[g[i]];
-            i = g[i];
-        }
-        i
-    }
+    let mut group = crate::geometry::DisjointSets::new(leaves.len());
     for i in 0..leaves.len() {
         for j in i + 1..leaves.len() {
             let near = tree.rest[leaves[i]].distance(tree.rest[leaves[j]]) < NEAR_SHARE * size;
             if near || tree.distance(leaves[i], leaves[j]) < TWIG_SHARE * size {
-                let (a, b) = (find(&mut group, i), find(&mut group, j));
-                group[a] = b;
+                group.union(i, j);
             }
         }
     }
@@ -358,7 +350,7 @@ fn extremities(tree: &Tree, size: f32) -> Result<Vec<usize>, String> {
     let mut ends: Vec<(f32, usize)> = Vec::new();
     for g in 0..leaves.len() {
         let members: Vec<usize> = (0..leaves.len())
-            .filter(|&i| find(&mut group, i) == g)
+            .filter(|&i| group.find(i) == g)
             .map(|i| leaves[i])
             .collect();
         let Some(&leaf) = members.iter().max_by(|&&a, &&b| {

@@ -523,22 +523,13 @@ impl CurveSkeleton {
         if nv == 0 || self.edges.len() + 1 != nv {
             return false;
         }
-        // connectivity by union-find
-        let mut parent: Vec<usize> = (0..self.nodes.len()).collect();
-        fn find(p: &mut [usize], mut x: usize) -> usize {
-            while p[x] != x {
-                p[x] = p[p[x]];
-                x = p[x];
-            }
-            x
-        }
+        let mut sets = crate::geometry::DisjointSets::new(self.nodes.len());
         for e in &self.edges {
-            let (a, b) = (find(&mut parent, e[0]), find(&mut parent, e[1]));
-            parent[a] = b;
+            sets.union(e[0], e[1]);
         }
         let roots: std::collections::HashSet<usize> = (0..self.nodes.len())
             .filter(|&i| used[i])
-            .map(|i| find(&mut parent, i))
+            .map(|i| sets.find(i))
             .collect();
         roots.len() == 1
     }

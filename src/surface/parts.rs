@@ -253,37 +253,18 @@ const NONE: u32 = u32::MAX;
 /// so that they are the pieces the surface has: each node's piece (the smallest index in
 /// it), or [`NONE`] outside the mask.
 fn components(grid: &Grid, mask: &[bool]) -> Vec<u32> {
-    let mut root: Vec<u32> = (0..grid.len() as u32).collect();
-    fn find(root: &mut [u32], mut x: u32) -> u32 {
-        while root[x as usize] != x {
-            root[x as usize] = root[root[x as usize] as usize];
-            x = root[x as usize];
-        }
-        x
-    }
+    let mut sets = crate::geometry::DisjointSets::new(grid.len());
     for i in (0..grid.len()).filter(|&i| mask[i]) {
         let c = grid.cell(i);
         // The 7 edges forward from this node; the other 7 link back to it.
         for n in TET_EDGES.map(|o| c + o) {
             if grid.contains(n) && mask[grid.index(n)] {
-                let (a, b) = (
-                    find(&mut root, i as u32),
-                    find(&mut root, grid.index(n) as u32),
-                );
-                if a != b {
-                    root[a.max(b) as usize] = a.min(b);
-                }
+                sets.union(i, grid.index(n));
             }
         }
     }
     (0..grid.len())
-        .map(|i| {
-            if mask[i] {
-                find(&mut root, i as u32)
-            } else {
-                NONE
-            }
-        })
+        .map(|i| if mask[i] { sets.find(i) as u32 } else { NONE })
         .collect()
 }
 

@@ -419,23 +419,13 @@ pub(super) fn weighted_adjacency(
 fn clean_parts(pos: &[Vec3], near: &mut [Near], edges: &[(u32, u32)], bones: &Bones) {
     let n = near.len();
     let part_of = |nv: &Near| bones.part[nv.bone as usize] as usize;
-    let mut root: Vec<u32> = (0..n as u32).collect();
-    fn find(root: &mut [u32], mut x: u32) -> u32 {
-        while root[x as usize] != x {
-            root[x as usize] = root[root[x as usize] as usize];
-            x = root[x as usize];
-        }
-        x
-    }
+    let mut sets = crate::geometry::DisjointSets::new(n);
     for &(i, j) in edges {
         if part_of(&near[i as usize]) == part_of(&near[j as usize]) {
-            let (a, b) = (find(&mut root, i), find(&mut root, j));
-            if a != b {
-                root[a.max(b) as usize] = a.min(b);
-            }
+            sets.union(i as usize, j as usize);
         }
     }
-    let comp: Vec<u32> = (0..n as u32).map(|i| find(&mut root, i)).collect();
+    let comp: Vec<u32> = (0..n).map(|i| sets.find(i) as u32).collect();
     let mut size = vec![0u32; n];
     for &c in &comp {
         size[c as usize] += 1;
