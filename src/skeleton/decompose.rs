@@ -155,17 +155,11 @@ pub(crate) fn decompose_peeled(
         extent,
     } = normalise(points)?;
     laps.lap("normalize (PCA, frame)");
-    let (grid, occ) = occupancy_grid(&local, lo, hi, extent, params);
-    laps.lap("grid occupancy");
-    let SolidBody {
-        surface,
-        solid,
-        seams,
-    } = solid_body(&grid, &occ, extent, &frame, seams)?;
-    laps.lap("solid fill");
-    check_closed(&grid, &surface, &solid)?;
-    let depth = voxel::depth(&grid, &solid);
-    laps.lap("depth");
+    let Voxels {
+        grid,
+        body: SolidBody { seams, .. },
+        depth,
+    } = voxelise(&local, (lo, hi, extent), &frame, seams, params, &mut laps)?;
     let thickness = slice::layer_thickness(extent, params.layers).max(grid.size * 1.8);
     let core: Vec<bool> = depth.iter().map(|&d| d > peel).collect();
     let solid = if peel > 0.0 {
@@ -357,11 +351,38 @@ pub(crate) fn voxel_body(
     let local = frame.points_to_local(points);
     let (lo, hi) = normalize::oriented_bounds(&local);
     let extent = (hi - lo).max_element();
-    let (grid, occ) = occupancy_grid(&local, lo, hi, extent, &SkeletonParams::default());
-    let body = solid_body(&grid, &occ, extent, frame, &[])?;
+    let params = SkeletonParams::default();
+    let mut laps = crate::timing::Laps::start();
+    let v = voxelise(&local, (lo, hi, extent), frame, &[], &params, &mut laps)?;
+    Ok((v.grid, v.body.solid, v.depth, extent))
+}
+
+/// The voxel body of points in the body frame: the grid's occupancy, the solid (cut
+/// along `seams`, checked closed) and every cell's depth.
+struct Voxels {
+    grid: Grid,
+    body: SolidBody,
+    depth: Vec<f32>,
+}
+
+/// Grid occupancy → solid fill → depth for the points `local` (in `frame`, with their
+/// oriented box `lo`, `hi` and its longest side), each step lapped on `laps`.
+fn voxelise(
+    local: &[Vec3],
+    (lo, hi, extent): (Vec3, Vec3, f32),
+    frame: &BodyFrame,
+    seams: &[Seam],
+    params: &SkeletonParams,
+    laps: &mut crate::timing::Laps,
+) -> Result<Voxels, SkeletonError> {
+    let (grid, occ) = occupancy_grid(local, lo, hi, extent, params);
+    laps.lap("grid occupancy");
+    let body = solid_body(&grid, &occ, extent, frame, seams)?;
+    laps.lap("solid fill");
     check_closed(&grid, &body.surface, &body.solid)?;
     let depth = voxel::depth(&grid, &body.solid);
-    Ok((grid, body.solid, depth, extent))
+    laps.lap("depth");
+    Ok(Voxels { grid, body, depth })
 }
 
 /// Layers, regions and extremities of a solid body.
