@@ -3,7 +3,8 @@
 //! A person standing upright gives it exactly: the top of the head over the floor. A
 //! bowing, kneeling, seated or crouching one does not, and then it is estimated from
 //! the skeleton's chain lengths, which bend with the body but keep (most of) their
-//! length. The median of the three estimates served both until hard poses showed its
+//! length (the largest of the three, since each falls short on a bent body). The
+//! median of the three estimates served both until hard poses showed its
 //! flaw: in a standing pose with a raised knee or hands on the hips, both chain
 //! estimates come out short (a bent leg's chain cuts its corners, a foot's chain may
 //! stop at the ankle) and outvote the exact head top (hard-pose meshes: 3–15 % short).
@@ -49,7 +50,7 @@ const TORSO_TILT: f32 = 0.906;
 const THIGH_TO_SHIN: [f32; 2] = [0.25, 0.8];
 
 /// Standing height: the top of the head over the floor (`head_top_height`) when the
-/// body stands upright on a straight leg ([`stands_upright`]); otherwise the median of
+/// body stands upright on a straight leg ([`stands_upright`]); otherwise the largest of
 /// that and the leg and body chain lengths by proportion.
 pub fn stature(sk: &CurveSkeleton, head_top_height: f32, up: Vec3) -> f32 {
     if stands_upright(sk, up) {
@@ -60,9 +61,14 @@ pub fn stature(sk: &CurveSkeleton, head_top_height: f32, up: Vec3) -> f32 {
     // The head to its top: its chain stops inside the skull.
     let head = Polyline::new(sk.course_to_tip(&sk.head, sk.tips[0])).length();
     let body = head + len(&sk.torso) + leg;
-    let mut e = [head_top_height, leg / LEG_CHAIN, body / BODY_CHAIN];
-    e.sort_by(f32::total_cmp);
-    e[1]
+    // Bent, each estimate falls short of the standing height, none goes over it by
+    // much: the head top is lower than standing, a chain cuts the corners of the body's
+    // bends. So the largest is nearest (over 74 bowing, kneeling, seated and crouching
+    // bodies of the hard and held-out sets: off by 2.5 % median, 12.2 % at the 90th
+    // percentile, where the median of the three was off by 5.4 and 16.7 %).
+    [head_top_height, leg / LEG_CHAIN, body / BODY_CHAIN]
+        .into_iter()
+        .fold(0.0f32, f32::max)
 }
 
 /// Whether the body stands upright: the torso within 25° of up and at least one leg
