@@ -193,6 +193,16 @@ mod tests {
             }
         }
         assert!(!stands_upright(&crouch, Vec3::Y));
+        // Crouched, the head top (here 1.2) says less than the chains: the stature is
+        // the largest estimate, never below the head top.
+        let len = |c: &Chain| chain_polyline(&crouch, c).length();
+        let leg = 0.5 * (len(&crouch.legs[0]) + len(&crouch.legs[1])) / LEG_CHAIN;
+        let h = stature(&crouch, 1.2, Vec3::Y);
+        assert!(
+            h >= leg - 1e-5 && h > 1.2,
+            "stature {h}, leg estimate {leg}"
+        );
+        assert_eq!(stature(&crouch, 9.0, Vec3::Y), 9.0);
     }
 
     #[test]
