@@ -3,8 +3,8 @@
 //! A person standing upright gives it exactly: the top of the head over the floor. A
 //! bowing, kneeling, seated or crouching one does not, and then it is estimated from
 //! the skeleton's chain lengths, which bend with the body but keep (most of) their
-//! length (the largest of the three, since each falls short on a bent body). The
-//! median of the three estimates served both until hard poses showed its
+//! length (the mean of the two largest of the three, since they fall short on a bent
+//! body). The median of the three estimates served both until hard poses showed its
 //! flaw: in a standing pose with a raised knee or hands on the hips, both chain
 //! estimates come out short (a bent leg's chain cuts its corners, a foot's chain may
 //! stop at the ankle) and outvote the exact head top (hard-pose meshes: 3–15 % short).
@@ -50,8 +50,8 @@ const TORSO_TILT: f32 = 0.906;
 const THIGH_TO_SHIN: [f32; 2] = [0.25, 0.8];
 
 /// Standing height: the top of the head over the floor (`head_top_height`) when the
-/// body stands upright on a straight leg ([`stands_upright`]); otherwise the largest of
-/// that and the leg and body chain lengths by proportion.
+/// body stands upright on a straight leg ([`stands_upright`]); otherwise the mean of
+/// the two largest of that and the leg and body chain lengths by proportion.
 pub fn stature(sk: &CurveSkeleton, head_top_height: f32, up: Vec3) -> f32 {
     if stands_upright(sk, up) {
         return head_top_height;
@@ -61,14 +61,17 @@ pub fn stature(sk: &CurveSkeleton, head_top_height: f32, up: Vec3) -> f32 {
     // The head to its top: its chain stops inside the skull.
     let head = Polyline::new(sk.course_to_tip(&sk.head, sk.tips[0])).length();
     let body = head + len(&sk.torso) + leg;
-    // Bent, each estimate falls short of the standing height, none goes over it by
-    // much: the head top is lower than standing, a chain cuts the corners of the body's
-    // bends. So the largest is nearest (over 74 bowing, kneeling, seated and crouching
-    // bodies of the hard and held-out sets: off by 2.5 % median, 12.2 % at the 90th
-    // percentile, where the median of the three was off by 5.4 and 16.7 %).
-    [head_top_height, leg / LEG_CHAIN, body / BODY_CHAIN]
-        .into_iter()
-        .fold(0.0f32, f32::max)
+    // Bent, the estimates fall short of the standing height: the head top is lower
+    // than standing, a chain cuts the corners of the body's bends. So the two largest
+    // are nearest; their mean, not the largest alone, since a chain that wavers reads
+    // a few per cent long (over 74 bowing, kneeling, seated and crouching inputs of the
+    // hard, held-out and dev sets: off by 3.7 % median, 14.4 % at the 90th percentile,
+    // at most 5.7 % over; the median of the three was off by 5.4 and 16.7 %, the
+    // largest by 2.5 and 12.2 % but up to 10.1 % over, and a heavy walking cloud's
+    // 8.8 % over crowded its leg check's limit).
+    let mut e = [head_top_height, leg / LEG_CHAIN, body / BODY_CHAIN];
+    e.sort_by(f32::total_cmp);
+    0.5 * (e[1] + e[2])
 }
 
 /// Whether the body stands upright: the torso within 25° of up and at least one leg
@@ -194,15 +197,14 @@ mod tests {
         }
         assert!(!stands_upright(&crouch, Vec3::Y));
         // Crouched, the head top (here 1.2) says less than the chains: the stature is
-        // the largest estimate, never below the head top.
+        // the mean of the two largest estimates, above the head top.
         let len = |c: &Chain| chain_polyline(&crouch, c).length();
         let leg = 0.5 * (len(&crouch.legs[0]) + len(&crouch.legs[1])) / LEG_CHAIN;
         let h = stature(&crouch, 1.2, Vec3::Y);
-        assert!(
-            h >= leg - 1e-5 && h > 1.2,
-            "stature {h}, leg estimate {leg}"
-        );
-        assert_eq!(stature(&crouch, 9.0, Vec3::Y), 9.0);
+        assert!(h > 1.2 && leg > 1.2, "stature {h}, leg estimate {leg}");
+        // A head top far above both chains counts half.
+        let high = stature(&crouch, 9.0, Vec3::Y);
+        assert!(high > 4.5 && high < 9.0, "stature {high}");
     }
 
     #[test]
