@@ -316,19 +316,13 @@ pub fn rig_of(path: &Path, geometry: &Geometry, opts: &RigOptions) -> Result<Rig
         &mut |sk| {
             let t = Instant::now();
             let assembled = assemble(geometry, &pts, sk, opts);
-            let (passed, sure) = (assembled.2.passed(), assembled.2.sureness);
-            let verdict = if passed {
-                let narrow: Vec<String> = (assembled.2.checks.iter())
-                    .filter(|c| c.score < 0.9)
-                    .map(|c| format!("{} {:.2}", c.name, c.score))
-                    .collect();
-                format!("passed, sure {sure:.2} ({})", narrow.join(", "))
-            } else {
-                let failed: Vec<&str> = assembled.2.failed().map(|c| c.name).collect();
-                format!("failed {}", failed.join(", "))
-            };
+            let passed = assembled.2.passed();
             rigs.push((
-                format!("rig and self-check: {} — {verdict}", sk.reading),
+                format!(
+                    "rig and self-check: {} — {}",
+                    sk.reading,
+                    assembled.2.verdict()
+                ),
                 t.elapsed().as_secs_f64(),
             ));
             if first.is_none() {

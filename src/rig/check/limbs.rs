@@ -29,7 +29,7 @@ pub(super) fn limb_checks(sk: &CurveSkeleton, height: f32) -> Vec<Check> {
         / (root_radius(sk, &sk.arms[0]) + root_radius(sk, &sk.arms[1])).max(f32::MIN_POSITIVE);
     vec![
         // Legs are alike within a few per cent; their chains, read through bent knees
-        // and over feet, 0.74–1.00 on the 342 right rigs of every set here. A chain
+        // and over feet, 0.74–1.00 on the 348 right rigs of every set here. A chain
         // that lost its thigh to the torso or its shin to the other leg measures
         // 0.26–0.63.
         at_least(
@@ -39,9 +39,10 @@ pub(super) fn limb_checks(sk: &CurveSkeleton, height: f32) -> Vec<Check> {
             0.9,
             format!("the shorter leg {:.0} % of the longer", 100.0 * legs_alike),
         ),
-        // A leg runs from the pelvis to the toe tip: 0.51–0.78 of the standing height
-        // on the 342 right rigs here, the low end through a knee raised or a foot set
-        // on the other knee (the chain cuts the bend). A chain that crosses a folded
+        // A leg runs from the pelvis to the toe tip: 0.49–0.74 of the standing height
+        // on the 348 right rigs here, the low end a walking 15,000-point scan whose
+        // height comes from the chains, or a knee raised or a foot set on the other
+        // knee (the chain cuts the bend). A chain that crosses a folded
         // knee where the calf presses on the thigh has lost the knee's loop: below
         // 0.46, its knee 17–26 % of the height off (a foot on the other knee, a short
         // heavy body).
@@ -66,7 +67,7 @@ pub(super) fn limb_checks(sk: &CurveSkeleton, height: f32) -> Vec<Check> {
             ),
         ),
         // An arm runs from the torso to the fingertips: 0.54–0.95 of the longer leg
-        // on the 342 right rigs here; a chain that stops at the elbow or the wrist (its
+        // on the 348 right rigs here; a chain that stops at the elbow or the wrist (its
         // hand fused to a hip or a thigh and cut away) measures 0.25–0.49.
         at_least(
             "arms_reach_the_hands",
@@ -165,9 +166,9 @@ fn limb_shape(a: Vec3, b: Vec3, c: Vec3) -> (f32, f32) {
 /// two together reach at least 15.5 % of the height (29 % by the proportions; 17.7 %
 /// or more on 136 right rigs, hands on the head included): hands on the head or arms
 /// pressed to the sides whose chains end early give 11–14 %, the hand 11–16 % off. A
-/// thigh is about as long as the shin (0.73–1.29 on right rigs); a knee placed
-/// down the shin makes it 1.45–2.1, and one put at the hip 0.10–0.25 (the shorter
-/// thigh 0.72–1.11× its shin on 191 right rigs).
+/// thigh is about as long as the shin (0.67–1.37 on 348 right rigs, the high end a
+/// kneeling three-view scan); a knee placed down the shin makes it 1.45–2.1, and one
+/// put at the hip 0.10–0.25 (the shorter thigh 0.62–1.09× its shin on those rigs).
 pub(super) fn bend_checks(rig: &Rig) -> Vec<Check> {
     let (h, pos) = height_and_pos(rig);
     let shape = |[a, b, c]: [Bone; 3]| limb_shape(pos(a), pos(b), pos(c));

@@ -101,6 +101,19 @@ impl RigCheck {
             .map(|c| c.score)
             .product()
     }
+    /// The verdict in a few words, for `-v`: "failed name, name", or "passed, sure
+    /// 0.87 (name 0.52, …)" with the checks scoring under 0.9.
+    pub fn verdict(&self) -> String {
+        if !self.passed() {
+            let failed: Vec<&str> = self.failed().map(|c| c.name).collect();
+            return format!("failed {}", failed.join(", "));
+        }
+        let narrow: Vec<String> = (self.checks.iter())
+            .filter(|c| c.score < 0.9)
+            .map(|c| format!("{} {:.2}", c.name, c.score))
+            .collect();
+        format!("passed, sure {:.2} ({})", self.sureness, narrow.join(", "))
+    }
     /// The failed checks in one line: "name (detail), name (detail)".
     pub fn reason(&self) -> String {
         self.failed()
@@ -376,7 +389,8 @@ const TOGETHER: &str = "margins_together";
 
 /// Several checks near their limits at once: each passes, but a right rig is rarely
 /// narrow on many. The product of the shape checks' scores (`sureness`) was at least
-/// 0.022 on 342 right rigs of every set, and the limit lies below that: a tree pose's
+/// 0.022 on the 344 right rigs of every set that pass the other checks, and the limit
+/// lies below that: a tree pose's
 /// leg chain run from the foot to the pelvis (26 % off) had 0.0008, five checks narrow
 /// at once; an arm chain stopped at the chest (a hand 15.8 % off) 0.010.
 fn margins_together(sureness: f32) -> Check {

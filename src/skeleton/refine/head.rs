@@ -118,15 +118,17 @@ pub(super) fn straighten_head(head: &mut Candidates, skull: Option<(Vec3, f32)>)
     true
 }
 
+/// How deep, in cells, the head line past the skull stays: a cloud's solid stands
+/// proud of the skin, and at 1.5 a bowed head's line left the mesh at the crown.
+const CROWN_DEPTH: f32 = 2.5;
+
 /// The head is rigid past the skull's centre too: the cross-sections over the crown
 /// are small rings whose centres curl back and aside over the dome (on the dev meshes
 /// the last nodes ended 3–5 cm behind the top). So the line goes on straight from the
-/// skull's centre (`line[0]`) along the neck-to-skull axis while the cells stay deep
-/// (2.5 cells or more: a cloud's solid stands proud of the skin, and at 1.5 a bowed
-/// head's line left the mesh at the crown), at the candidates' own spacing; the tip
-/// then lies ahead of it,
-/// where the axis leaves the head. `radii` are the candidates' radii, the last kept for
-/// the new points.
+/// skull's centre (`line[0]`) along the neck-to-skull axis while the cells stay
+/// [`CROWN_DEPTH`] deep, at the candidates' own spacing; the tip then lies ahead of
+/// it, where the axis leaves the head. `radii` are the candidates' radii, the last
+/// kept for the new points.
 pub(super) fn straight_to_crown(
     body: &Body,
     neck: Vec3,
@@ -144,7 +146,10 @@ pub(super) fn straight_to_crown(
     let spacing: f32 =
         line.windows(2).map(|w| (w[1] - w[0]).length()).sum::<f32>() / (line.len() - 1) as f32;
     let step = spacing.max(grid.size);
-    let deep = |q: Vec3| grid.cell_of(q).is_some_and(|c| depth[grid.index(c)] >= 2.5);
+    let deep = |q: Vec3| {
+        grid.cell_of(q)
+            .is_some_and(|c| depth[grid.index(c)] >= CROWN_DEPTH)
+    };
     let r_last = radii.last().copied().unwrap_or(0.0);
     let mut straight = vec![skull];
     let mut r = vec![radii.first().copied().unwrap_or(r_last)];
@@ -337,10 +342,10 @@ mod tests {
         for p in &line {
             assert!(p.x.abs() < 1e-6 && p.z.abs() < 1e-6, "off the axis: {p}");
             let c = grid.cell_of(*p).map(|c| grid.index(c));
-            assert!(c.is_some_and(|i| depth[i] >= 1.5), "not deep: {p}");
+            assert!(c.is_some_and(|i| depth[i] >= CROWN_DEPTH), "not deep: {p}");
         }
-        // It ends within two cells of the deep cells' end (the ball's top at 1.1,
-        // less 1.5 cells), not where the curl ended.
+        // It ends near the deep cells' end (the ball's top at 1.1, less the crown's
+        // depth in cells), not where the curl ended.
         let top = line.last().map_or(0.0, |p| p.y);
         assert!(top > 1.1 - 0.03 - 0.04, "ends at {top}");
     }
