@@ -288,6 +288,7 @@ fn assemble(
         body,
         user_up: opts.up,
         points: pts.len(),
+        cut_along_grooves: sk.reading.grooves_cut,
     };
     let check = check::check_rig(&rig, &evidence);
     check::joint_confidences(&mut rig, &body, &check);

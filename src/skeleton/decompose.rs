@@ -5,6 +5,7 @@
 use crate::skeleton::contact;
 use crate::skeleton::facing::facing;
 use crate::skeleton::graph::{self, CurveSkeleton};
+use crate::skeleton::grooves;
 use crate::skeleton::normalize::{self, BodyFrame, Pca};
 use crate::skeleton::readings::Reading;
 use crate::skeleton::refine::{self, RefineParams};
@@ -443,6 +444,13 @@ pub fn cut_contacts(stages: &Stages) -> Option<Vec<bool>> {
         any = true;
     }
     any.then_some(solid)
+}
+
+/// Limbs pressed along the body ([`grooves`]): the solid cut along the grooves of its
+/// cross-sections, or `None` when there are none or the cut would sever a part.
+pub fn cut_grooves(stages: &Stages) -> Option<Vec<bool>> {
+    let cells = grooves::groove_cells(&stages.grid, &stages.solid, stages.extent);
+    cut_cells(&stages.grid, &stages.solid, &cells)
 }
 
 /// The solid cut along the surface's seams (given in the input's frame), when the cut

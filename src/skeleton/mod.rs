@@ -16,7 +16,8 @@
 //!
 //! Beyond the paper, for limbs that touch: [`seams`] (sheets of the surface pressed
 //! together, cut from the solid before slicing), [`contact`] (contacts seen in the
-//! region tree, cut and sliced again) and [`readings`] (the retries: the scan read again
+//! region tree, cut and sliced again), [`grooves`] (limbs pressed along the body, parted
+//! along the grooves of the cross-sections) and [`readings`] (the retries: the scan read again
 //! when its rig fails the self-check). The conductor that wires the stages, times them
 //! and maps the result back to the input's frame is `decompose` ([`decompose()`] for
 //! stages 1–4, [`skeletonize`] for 5–7, [`extract`] for all with the retries).
@@ -45,6 +46,8 @@ pub mod seams;
 
 pub mod contact;
 
+pub mod grooves;
+
 pub mod readings;
 
 // The paper's method as written (horizontal slices), beside the geodesic one.
@@ -54,7 +57,7 @@ pub mod paper;
 mod decompose;
 
 pub use decompose::{
-    cut_contacts, decompose, reslice, skeletonize, SkeletonError, SkeletonParams, SkeletonResult,
-    Stages,
+    cut_contacts, cut_grooves, decompose, reslice, skeletonize, SkeletonError, SkeletonParams,
+    SkeletonResult, Stages,
 };
 pub use readings::{extract, extract_accepted, extract_parted, Reading};

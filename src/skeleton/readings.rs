@@ -1,12 +1,13 @@
 //! The readings of a scan — going beyond §4.2, whose single slicing assumes the limbs
 //! apart. The body as it is is read first; when its rig fails the self-check, the scan
 //! is read again: cut along the surface's seams, on finer grids, peeled, with contacts
-//! in the region tree cut, with the head named without its width rule. The first
+//! in the region tree cut, with the head named without its width rule, and last, where
+//! the surface has no seams, cut along the grooves of its cross-sections. The first
 //! reading whose rig passes is taken; which one it was travels with the skeleton.
 
 use crate::skeleton::decompose::{
-    cut_contacts, decompose_peeled, local_up, name_extremities, reslice, skeletonize_named,
-    SkeletonError, SkeletonParams, SkeletonResult, Stages,
+    cut_contacts, cut_grooves, decompose_peeled, local_up, name_extremities, reslice,
+    skeletonize_named, SkeletonError, SkeletonParams, SkeletonResult, Stages,
 };
 use crate::skeleton::graph;
 use crate::skeleton::seams::Seam;
@@ -25,6 +26,9 @@ pub struct Reading {
     pub parted_at_seams: bool,
     /// Whether contacts found in the region tree were cut and the body sliced again.
     pub contacts_cut: bool,
+    /// Whether the solid was cut along the grooves of its cross-sections (limbs pressed
+    /// along the body, [`crate::skeleton::grooves`]) before it was sliced.
+    pub grooves_cut: bool,
     /// Whether the extremities were named without the head's width rule.
     pub relaxed_naming: bool,
 }
@@ -36,6 +40,7 @@ impl Default for Reading {
             peel: 0.0,
             parted_at_seams: false,
             contacts_cut: false,
+            grooves_cut: false,
             relaxed_naming: false,
         }
     }
@@ -61,6 +66,9 @@ impl std::fmt::Display for Reading {
         }
         if self.grid_factor != 1.0 {
             parts.push(format!("a {}x finer grid", self.grid_factor));
+        }
+        if self.grooves_cut {
+            parts.push("cut along the cross-sections' grooves".into());
         }
         if self.peel > 0.0 {
             parts.push(format!("peeled {} cells", self.peel));
@@ -110,16 +118,61 @@ pub fn extract_accepted(
 /// surface says they are apart), alone and with a shallow peel that clears the wedge
 /// around a contact's rim; then finer grids; then, as a last resort, peeling the body's
 /// outer cells — a contact is shallow, a real joint deep — which costs the thin ends of
-/// limbs.
-const READINGS: [(f32, f32, bool); 7] = [
-    (1.0, 0.0, false),
-    (1.0, 0.0, true),
-    (1.0, 1.5, true),
-    (1.5, 0.0, false),
-    (2.0, 0.0, false),
-    (1.0, 1.5, false),
-    (1.0, 2.5, false),
+/// limbs; last, cut along the grooves of the cross-sections (limbs pressed along the body,
+/// which no seam parts in a scan), at the default grid and at a finer one, where a thin
+/// arm is deep enough to show its own maximum.
+const READINGS: [Try; 9] = [
+    Try::grid(1.0),
+    Try::seams(0.0),
+    Try::seams(1.5),
+    Try::grid(1.5),
+    Try::grid(2.0),
+    Try::peel(1.5),
+    Try::peel(2.5),
+    Try::grooves(1.0),
+    Try::grooves(2.0),
 ];
+
+/// One reading of [`READINGS`]: the grid factor, the peel, whether the solid is cut
+/// along the surface's seams and whether at the cross-sections' grooves.
+#[derive(Clone, Copy)]
+struct Try {
+    factor: f32,
+    peel: f32,
+    seams: bool,
+    grooves: bool,
+}
+
+impl Try {
+    const fn grid(factor: f32) -> Try {
+        Try {
+            factor,
+            peel: 0.0,
+            seams: false,
+            grooves: false,
+        }
+    }
+    const fn seams(peel: f32) -> Try {
+        Try {
+            factor: 1.0,
+            peel,
+            seams: true,
+            grooves: false,
+        }
+    }
+    const fn peel(peel: f32) -> Try {
+        Try {
+            peel,
+            ..Try::grid(1.0)
+        }
+    }
+    const fn grooves(factor: f32) -> Try {
+        Try {
+            grooves: true,
+            ..Try::grid(factor)
+        }
+    }
+}
 
 /// [`extract_accepted`] with the surface's seams ([`crate::skeleton::seams`], input
 /// frame) as further readings: when the body as it is fails, the solid is cut along
@@ -144,7 +197,13 @@ pub fn extract_parted(
         first_error: None,
         fallback: None,
     };
-    for (factor, peel, cut) in READINGS {
+    for Try {
+        factor,
+        peel,
+        seams: cut,
+        grooves,
+    } in READINGS
+    {
         let p = SkeletonParams {
             grid_cells: (params.grid_cells as f32 * factor) as usize,
             ..*params
@@ -157,19 +216,35 @@ pub fn extract_parted(
         } else {
             &[]
         };
+        if grooves {
+            // The grooves come after every other reading, the relaxed head rule
+            // included, and only where the surface has no seams: a mesh's seams part
+            // what touches from the surface itself (on meshes the grooves wrote a rig
+            // 16.5 % off where the seams refused).
+            if let Some(r) = attempts.offer_relaxed() {
+                return Ok(r);
+            }
+            if found.get().is_some_and(|s| !s.is_empty()) {
+                continue;
+            }
+        }
         let reading = Reading {
             grid_factor: factor,
             peel,
             parted_at_seams: cut,
+            grooves_cut: grooves,
             ..Reading::default()
         };
         // A shape that does not even decompose (flat, sparse, torn open) is refused at
         // once: the retries are for limbs fused by contact, not for those.
-        let stages = match decompose_peeled(points, seams, &p, peel) {
+        let mut stages = match decompose_peeled(points, seams, &p, peel) {
             Ok(s) => s,
             Err(e) if attempts.none_yet() => return Err(e),
             Err(_) => continue,
         };
+        if grooves && cut_grooves(&stages).is_none_or(|s| reslice(&mut stages, s).is_err()) {
+            continue;
+        }
         if let Some(r) = read_body(points, stages, &p, reading, &mut attempts)? {
             return Ok(r);
         }
@@ -207,13 +282,17 @@ impl Attempts<'_> {
         self.first_error.is_none() && self.rejected.is_none()
     }
 
-    /// When every reading failed: the relaxed naming is the last reading; then the
+    /// The skeleton kept aside with the relaxed head rule, offered (once), if accepted.
+    fn offer_relaxed(&mut self) -> Option<SkeletonResult> {
+        let r = self.fallback.take()?;
+        let reading = r.reading;
+        self.offer(r, reading)
+    }
+
+    /// When every reading failed: the relaxed naming (if not offered yet); then the
     /// first rejected skeleton; then the first error.
     fn finish(mut self) -> Result<SkeletonResult, SkeletonError> {
-        if let Some(r) = self.fallback.take().and_then(|r| {
-            let reading = r.reading;
-            self.offer(r, reading)
-        }) {
+        if let Some(r) = self.offer_relaxed() {
             return Ok(r);
         }
         self.rejected.ok_or_else(|| {

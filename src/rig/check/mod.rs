@@ -180,6 +180,10 @@ pub struct Evidence<'a> {
     pub user_up: Option<Vec3>,
     /// How many points the skeleton was extracted from.
     pub points: usize,
+    /// Whether the skeleton's reading cut the body along the grooves of its
+    /// cross-sections ([`crate::skeleton::grooves`]): the last resort, which asks the
+    /// rig to be surer ([`GROOVES_SURENESS`]).
+    pub cut_along_grooves: bool,
 }
 
 /// Measures the rig against the body. Limits are set well outside what the dev bodies,
@@ -195,7 +199,7 @@ pub fn check_rig(rig: &Rig, ev: &Evidence) -> RigCheck {
     checks.extend(ev.user_up.map(|u| head_up_check(rig, u)));
     checks.push(bones_reach_the_body(rig, &ev.body));
     let sureness = RigCheck::sureness_of(&checks);
-    checks.push(margins_together(sureness));
+    checks.push(margins_together(sureness, ev.cut_along_grooves));
     checks.push(density_check(ev));
     let confidence = checks.iter().map(|c| c.score).fold(1.0f32, f32::min);
     RigCheck {
@@ -393,7 +397,19 @@ const TOGETHER: &str = "margins_together";
 /// lies below that: a tree pose's
 /// leg chain run from the foot to the pelvis (26 % off) had 0.0008, five checks narrow
 /// at once; an arm chain stopped at the chest (a hand 15.8 % off) 0.010.
-fn margins_together(sureness: f32) -> Check {
+fn margins_together(sureness: f32, cut_along_grooves: bool) -> Check {
+    if cut_along_grooves {
+        return at_least(
+            TOGETHER,
+            sureness,
+            GROOVES_SURENESS,
+            0.6,
+            format!(
+                "the checks' margins multiply to {sureness:.3}, and a body cut along its \
+                 grooves needs {GROOVES_SURENESS}"
+            ),
+        );
+    }
     at_least(
         TOGETHER,
         sureness,
@@ -402,6 +418,14 @@ fn margins_together(sureness: f32) -> Check {
         format!("the checks' margins multiply to {sureness:.3}"),
     )
 }
+
+/// The sureness a rig needs when its skeleton was read with the body cut along the
+/// grooves of its cross-sections. That reading is the last resort: it cuts wherever
+/// two parts meet at a crease, and so also where a hand lies on a thigh or a bowed torso
+/// folds; the rigs it wrote 15–54 % off measured 0.03 and 0.26, the right ones it
+/// rescued 0.31–1.00 and three at 0.05–0.24 (refused by this), on the hard-pose,
+/// clothed, held-out and scanner sets.
+pub const GROOVES_SURENESS: f32 = 0.3;
 
 /// The check of the points' density, which only lowers the confidence.
 const DENSITY: &str = "point_density";
@@ -450,11 +474,11 @@ mod tests {
         // Three checks each at 0.3 of their margin: 0.027 together, passes.
         let three: Vec<Check> = vec![narrow("a"), narrow("b"), narrow("c")];
         let s = RigCheck::sureness_of(&three);
-        assert!((s - 0.027).abs() < 1e-4 && margins_together(s).passed);
+        assert!((s - 0.027).abs() < 1e-4 && margins_together(s, false).passed);
         // Five at once: 0.0024, fails.
         let mut five = three.clone();
         five.extend([narrow("d"), narrow("e")]);
-        assert!(!margins_together(RigCheck::sureness_of(&five)).passed);
+        assert!(!margins_together(RigCheck::sureness_of(&five), false).passed);
         // The points' density and the check itself are left out of the product.
         let mut with = three.clone();
         with.push(at_least(DENSITY, 0.0, 0.0, 3.0, String::new()));
@@ -517,8 +541,17 @@ mod tests {
             },
             user_up: up,
             points: 100_000,
+            cut_along_grooves: false,
         };
         check_rig(rig, &ev)
+    }
+
+    #[test]
+    fn a_body_cut_along_its_grooves_needs_a_surer_rig() {
+        let plain = margins_together(0.2, false);
+        let grooved = margins_together(0.2, true);
+        assert!(plain.passed && !grooved.passed, "{}", grooved.detail);
+        assert!(margins_together(0.5, true).passed);
     }
 
     #[test]
