@@ -214,30 +214,7 @@ fn section_pieces(section: &[bool], cut: &[usize], w: usize, h: usize) -> Vec<u3
     for &k in cut {
         open[k] = false;
     }
-    let s = Section::new(open, w, h);
-    let mut label = vec![u32::MAX; s.mask.len()];
-    let mut next = 0u32;
-    for start in 0..s.mask.len() {
-        if !s.mask[start] || label[start] != u32::MAX {
-            continue;
-        }
-        label[start] = next;
-        let mut stack = vec![start];
-        while let Some(i) = stack.pop() {
-            let (x, y) = s.xy(i);
-            for (dx, dy) in NEIGHBOURS8 {
-                if s.at(x + dx, y + dy) {
-                    let j = (y + dy) as usize * w + (x + dx) as usize;
-                    if label[j] == u32::MAX {
-                        label[j] = next;
-                        stack.push(j);
-                    }
-                }
-            }
-        }
-        next += 1;
-    }
-    label
+    Section::new(open, w, h).pieces().0
 }
 
 /// The piece of `to` each piece of `from` overlaps most, column by column.
@@ -449,33 +426,41 @@ impl Section {
 
     /// The areas of the 8-connected pieces of the mask, largest first.
     fn piece_areas(&self) -> Vec<usize> {
-        let mut seen = vec![false; self.mask.len()];
-        let mut areas = Vec::new();
+        let (label, count) = self.pieces();
+        let mut areas = vec![0usize; count];
+        for &l in label.iter().filter(|&&l| l != u32::MAX) {
+            areas[l as usize] += 1;
+        }
+        areas.sort_unstable_by(|a, b| b.cmp(a));
+        areas
+    }
+
+    /// The 8-connected pieces of the mask: a label per cell (`u32::MAX` outside) and
+    /// how many there are.
+    fn pieces(&self) -> (Vec<u32>, usize) {
+        let mut label = vec![u32::MAX; self.mask.len()];
+        let mut next = 0u32;
         for start in 0..self.mask.len() {
-            if seen[start] || !self.mask[start] {
+            if !self.mask[start] || label[start] != u32::MAX {
                 continue;
             }
-            seen[start] = true;
+            label[start] = next;
             let mut stack = vec![start];
-            let mut area = 0;
             while let Some(i) = stack.pop() {
-                area += 1;
                 let (x, y) = self.xy(i);
                 for (dx, dy) in NEIGHBOURS8 {
-                    let (mx, my) = (x + dx, y + dy);
-                    if self.at(mx, my) {
-                        let j = my as usize * self.w + mx as usize;
-                        if !seen[j] {
-                            seen[j] = true;
+                    if self.at(x + dx, y + dy) {
+                        let j = (y + dy) as usize * self.w + (x + dx) as usize;
+                        if label[j] == u32::MAX {
+                            label[j] = next;
                             stack.push(j);
                         }
                     }
                 }
             }
-            areas.push(area);
+            next += 1;
         }
-        areas.sort_unstable_by(|a, b| b.cmp(a));
-        areas
+        (label, next as usize)
     }
 }
 
