@@ -9,7 +9,8 @@
 //! pressed into its side, and the outline turns sharply inwards where they meet, in
 //! front and behind. Parts are cut at such concave corners by the *short-cut rule* of
 //! part segmentation: two grooves are joined by a straight cut when the cut lies
-//! inside, is short, and parts off a piece about as wide as the cut is long. The cut's
+//! inside, is short, and parts off a piece at least half as wide as the cut is long
+//! (a forearm's cut runs across it; a flat hand is thinner than its cut). The cut's
 //! cells are taken from the solid, so the body can be sliced again with the limb apart;
 //! above the armpit the cross-section has no grooves, so the arm stays joined at the
 //! shoulder.
@@ -28,7 +29,8 @@ const WINDOW: f32 = 0.025;
 /// The longest cut, as a fraction of the extent (a thigh's depth, about 19 cm).
 const LONGEST: f32 = 0.11;
 /// A cut parts off a piece whose equivalent diameter is at least the cut's length over
-/// this (an arm's cut runs across its diameter).
+/// this (an arm's cut runs across its diameter; a hand lying flat is half as thick as
+/// its cut is long).
 const SHORT: f32 = 2.0;
 /// The smallest piece a cut may part off: a disc of this radius, as a fraction of the
 /// extent (a thin wrist, about 2 cm).
