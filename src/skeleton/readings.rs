@@ -116,11 +116,11 @@ pub fn extract_accepted(
 /// The readings, each (grid factor, peel, cut along the seams). The body as it is
 /// first; then cut along the surface's seams (parts that touch, parted where the
 /// surface says they are apart), alone and with a shallow peel that clears the wedge
-/// around a contact's rim; then finer grids; then, as a last resort, peeling the body's
-/// outer cells — a contact is shallow, a real joint deep — which costs the thin ends of
-/// limbs; last, cut along the grooves of the cross-sections (limbs pressed along the body,
-/// which no seam parts in a scan), at the default grid and at a finer one, where a thin
-/// arm is deep enough to show its own maximum.
+/// around a contact's rim; then finer grids; then peeling the body's outer cells — a
+/// contact is shallow, a real joint deep — which costs the thin ends of limbs; last, cut
+/// along the grooves of the cross-sections (limbs pressed along the body, which no seam
+/// parts in a scan), at the default grid and at a finer one, where a thin arm's grooves
+/// span more cells.
 const READINGS: [Try; 9] = [
     Try::grid(1.0),
     Try::seams(0.0),
