@@ -179,12 +179,8 @@ fn bridge_gaps(cuts: &mut [Vec<usize>], sections: &[Vec<bool>], w: usize, h: usi
         .map(|m| {
             let mut n = m.clone();
             for (k, _) in m.iter().enumerate().filter(|(_, &v)| v) {
-                let (x, z) = ((k % w) as isize, (k / w) as isize);
-                for (dx, dz) in NEIGHBOURS8 {
-                    let (mx, mz) = (x + dx, z + dz);
-                    if mx >= 0 && mz >= 0 && mx < w as isize && mz < h as isize {
-                        n[mz as usize * w + mx as usize] = true;
-                    }
+                for j in around(k, w, h) {
+                    n[j] = true;
                 }
             }
             n
@@ -259,13 +255,7 @@ fn seal_between_sections(cuts: &mut [Vec<usize>], sections: &[Vec<bool>], w: usi
             if a == u32::MAX {
                 continue;
             }
-            let (x, z) = ((k % w) as isize, (k / w) as isize);
-            for (dx, dz) in NEIGHBOURS8.iter().copied().chain([(0, 0)]) {
-                let (mx, mz) = (x + dx, z + dz);
-                if mx < 0 || mz < 0 || mx >= w as isize || mz >= h as isize {
-                    continue;
-                }
-                let j = mz as usize * w + mx as usize;
+            for j in around(k, w, h).chain([k]) {
                 let b = hi[j];
                 if b != u32::MAX && up.get(&a) != Some(&b) && down.get(&b) != Some(&a) {
                     extra.push(j);
@@ -373,15 +363,10 @@ impl Section {
                 if c[i] > best.0 {
                     best = (c[i], i);
                 }
-                let (x, y) = self.xy(i);
-                for (dx, dy) in NEIGHBOURS8 {
-                    let (mx, my) = (x + dx, y + dy);
-                    if self.at(mx, my) {
-                        let j = my as usize * self.w + mx as usize;
-                        if !seen[j] && c[j] >= CONCAVE {
-                            seen[j] = true;
-                            stack.push(j);
-                        }
+                for j in around(i, self.w, self.h) {
+                    if self.mask[j] && !seen[j] && c[j] >= CONCAVE {
+                        seen[j] = true;
+                        stack.push(j);
                     }
                 }
             }
@@ -449,14 +434,10 @@ impl Section {
             label[start] = next;
             let mut stack = vec![start];
             while let Some(i) = stack.pop() {
-                let (x, y) = self.xy(i);
-                for (dx, dy) in NEIGHBOURS8 {
-                    if self.at(x + dx, y + dy) {
-                        let j = (y + dy) as usize * self.w + (x + dx) as usize;
-                        if label[j] == u32::MAX {
-                            label[j] = next;
-                            stack.push(j);
-                        }
+                for j in around(i, self.w, self.h) {
+                    if self.mask[j] && label[j] == u32::MAX {
+                        label[j] = next;
+                        stack.push(j);
                     }
                 }
             }
@@ -464,6 +445,17 @@ impl Section {
         }
         (label, next as usize)
     }
+}
+
+/// The cells around cell `k` of a `w` × `h` section, side by side or corner to corner,
+/// in [`NEIGHBOURS8`]'s order.
+fn around(k: usize, w: usize, h: usize) -> impl Iterator<Item = usize> {
+    let (x, y) = ((k % w) as isize, (k / w) as isize);
+    NEIGHBOURS8.into_iter().filter_map(move |(dx, dy)| {
+        let (mx, my) = (x + dx, y + dy);
+        (mx >= 0 && my >= 0 && mx < w as isize && my < h as isize)
+            .then(|| my as usize * w + mx as usize)
+    })
 }
 
 const NEIGHBOURS8: [(isize, isize); 8] = [

@@ -398,24 +398,18 @@ const TOGETHER: &str = "margins_together";
 /// leg chain run from the foot to the pelvis (26 % off) had 0.0008, five checks narrow
 /// at once; an arm chain stopped at the chest (a hand 15.8 % off) 0.010.
 fn margins_together(sureness: f32, cut_along_grooves: bool) -> Check {
-    if cut_along_grooves {
-        return at_least(
-            TOGETHER,
-            sureness,
-            GROOVES_SURENESS,
-            0.6,
-            format!(
-                "the checks' margins multiply to {sureness:.3}, and a body cut along its \
-                 grooves needs {GROOVES_SURENESS}"
-            ),
-        );
-    }
+    let (limit, good, why) = if cut_along_grooves {
+        let why = format!(", and a body cut along its grooves needs {GROOVES_SURENESS}");
+        (GROOVES_SURENESS, 0.6, why)
+    } else {
+        (0.015, 0.1, String::new())
+    };
     at_least(
         TOGETHER,
         sureness,
-        0.015,
-        0.1,
-        format!("the checks' margins multiply to {sureness:.3}"),
+        limit,
+        good,
+        format!("the checks' margins multiply to {sureness:.3}{why}"),
     )
 }
 
