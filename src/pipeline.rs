@@ -262,7 +262,13 @@ fn assemble(
         None => (sk.front - up * sk.front.dot(up)).normalize_or(up.any_orthonormal_vector()),
     };
     let (up, front, stature) = body_frame(pts, sk, opts.up.map(|_| up), opts.front.map(|_| front));
-    let mut rig = rig::build_rig(&sk.skeleton, up, front, stature);
+    let body = check::Body {
+        frame: &sk.stages.frame,
+        grid: &sk.stages.grid,
+        depth: &sk.stages.depth,
+    };
+    let depth_at = |p: Vec3| body.depth_at(p);
+    let mut rig = rig::build_rig_in(&sk.skeleton, up, front, stature, Some(&depth_at));
     // Joints placed by proportion along a limb's axis can overshoot on a shape that is
     // barely human; no joint of a person lies outside the scan's bounds.
     let (lo, hi) = crate::skeleton::normalize::oriented_bounds(&geometry.positions);
@@ -270,11 +276,6 @@ fn assemble(
         j.position = j.position.clamp(lo, hi);
         j.tail = j.tail.clamp(lo, hi);
     }
-    let body = check::Body {
-        frame: &sk.stages.frame,
-        grid: &sk.stages.grid,
-        depth: &sk.stages.depth,
-    };
     rig::settle_middle_joints(
         &mut rig,
         &sk.skeleton,

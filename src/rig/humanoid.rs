@@ -6,6 +6,7 @@
 //! distances as fractions of standing height, measured along the limb from its
 //! extremity, so they hold in any pose).
 
+use super::flexed_hip::flexed_hip;
 use super::joints::{link_parents, Bone, Joint, Rig};
 use super::polyline::{chain_polyline, closest_on, Polyline};
 use crate::skeleton::graph::{Chain, CurveSkeleton};
@@ -97,11 +98,25 @@ struct Limb {
     end: Vec3,
     tip: Vec3,
     mid_conf: f32,
+    /// The middle joint's arc length along the chain from the tip.
+    s_mid: f32,
 }
 
 /// Builds the rig from a curve skeleton. `up` and `front` are unit vectors in the
 /// skeleton's frame; `height` the standing height (see [`super::stature`]).
 pub fn build_rig(sk: &CurveSkeleton, up: Vec3, front: Vec3, height: f32) -> Rig {
+    build_rig_in(sk, up, front, height, None)
+}
+
+/// [`build_rig`] with the body's depth at a point (input units, 0 outside), which
+/// places the hip joints of flexed thighs ([`super::flexed_hip`]).
+pub fn build_rig_in(
+    sk: &CurveSkeleton,
+    up: Vec3,
+    front: Vec3,
+    height: f32,
+    body: Option<&dyn Fn(Vec3) -> f32>,
+) -> Rig {
     use proportion as p;
     let f = Frame {
         up,
@@ -123,14 +138,27 @@ pub fn build_rig(sk: &CurveSkeleton, up: Vec3, front: Vec3, height: f32) -> Rig 
     let neck = head_down.at_distance_from_start(p::NECK * f.h);
 
     let arm = |i: usize| read_limb(&from_tip(sk, &sk.arms[i], sk.tips[1 + i]), &ARM, f.h);
-    let leg = |i: usize| read_limb(&from_tip(sk, &sk.legs[i], sk.tips[3 + i]), &LEG, f.h);
-    let (al, ar, mut lgl, mut lgr) = (arm(la), arm(ra), leg(ll), leg(rl));
+    let leg_line = |i: usize| from_tip(sk, &sk.legs[i], sk.tips[3 + i]);
+    let (pll, plr) = (leg_line(ll), leg_line(rl));
+    let (al, ar, mut lgl, mut lgr) = (
+        arm(la),
+        arm(ra),
+        read_limb(&pll, &LEG, f.h),
+        read_limb(&plr, &LEG, f.h),
+    );
+    let trunk_up = (neck - torso.at(0.0)).normalize_or(f.up);
+    let flexed = body.map_or([None, None], |depth_at| {
+        [
+            flexed_hip(&pll, lgl.s_mid, trunk_up, -f.front, f.h, depth_at),
+            flexed_hip(&plr, lgr.s_mid, trunk_up, -f.front, f.h, depth_at),
+        ]
+    });
     // The spine runs behind the torso's centre line, and the hip joints with it: the
     // centre line moved back by SPINE_BACK of the height. The neck and the skull base
     // are not moved: the skeleton's neck line already runs at the cervical spine
     // (`refine::settle_neck`).
     let back = -f.front * p::SPINE_BACK * f.h;
-    place_hips(&mut lgl, &mut lgr, &torso, f, back, neck);
+    place_hips(&mut lgl, &mut lgr, &torso, f, back, neck, flexed);
     // The ankle joint lies medial of the shin's soft centre line.
     lgl.end -= f.left * p::ANKLE_IN * f.h;
     lgr.end += f.left * p::ANKLE_IN * f.h;
@@ -261,6 +289,7 @@ fn read_limb(pl: &Polyline, spec: &LimbSpec, h: f32) -> Limb {
         end,
         tip: pl.at(0.0),
         mid_conf: conf,
+        s_mid,
     }
 }
 
@@ -323,10 +352,21 @@ fn elbow_corner(pl: &Polyline, s_end: f32, h: f32) -> Option<(f32, Vec3)> {
 }
 
 /// The hip joints: front-to-back at the spine's depth (the torso line nearest, moved
-/// `back`), left-right and height from the thighs, then symmetric and level.
-fn place_hips(l: &mut Limb, r: &mut Limb, torso: &Polyline, f: Frame, back: Vec3, neck: Vec3) {
-    for leg in [&mut *l, &mut *r] {
-        if let Some(c) = closest_on(torso, leg.root) {
+/// `back`), left-right and height from the thighs, then symmetric and level; a flexed
+/// thigh's hip (`flexed`, [`flexed_hip`]) is placed from the body instead.
+fn place_hips(
+    l: &mut Limb,
+    r: &mut Limb,
+    torso: &Polyline,
+    f: Frame,
+    back: Vec3,
+    neck: Vec3,
+    flexed: [Option<Vec3>; 2],
+) {
+    for (leg, flexed) in [&mut *l, &mut *r].into_iter().zip(flexed) {
+        if let Some(p) = flexed {
+            leg.root = p;
+        } else if let Some(c) = closest_on(torso, leg.root) {
             leg.root += f.front * (c - leg.root).dot(f.front) + back;
         }
     }

@@ -2,6 +2,8 @@
 //!
 //! - [`humanoid`]: joints at anatomical places on the skeleton's chains, a hierarchy
 //!   rooted at the hips, the person's left told from their right ([`build_rig`]).
+//! - [`flexed_hip`]: the hip joint of a thigh flexed against the trunk, from the
+//!   body's depth.
 //! - [`body_fit`]: joints fitted to the body itself once the rig stands (ankles above the
 //!   heels, elbows and knees brought back inside).
 //! - [`check`]: the self-check every rig passes before anything is written, or the
@@ -14,6 +16,7 @@
 
 pub mod body_fit;
 pub mod check;
+pub(crate) mod flexed_hip;
 pub mod humanoid;
 pub mod joints;
 pub(crate) mod polyline;
@@ -24,7 +27,7 @@ pub(crate) mod stick;
 pub mod tpose;
 
 pub use body_fit::{ankles_above_the_heels, knees_mid_depth, settle_middle_joints};
-pub use humanoid::{build_rig, rig_up};
+pub use humanoid::{build_rig, build_rig_in, rig_up};
 pub use joints::{link_parents, Bone, Joint, Naming, Rig};
 pub(crate) use polyline::Polyline;
 pub use stature::{head_top_height, stature};

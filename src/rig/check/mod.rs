@@ -28,6 +28,15 @@ pub struct Body<'a> {
 }
 
 impl Body<'_> {
+    /// How deep inside the solid `p` (input frame) lies, in input units: its distance to
+    /// the nearest cell outside, 0 outside.
+    pub fn depth_at(&self, p: Vec3) -> f32 {
+        let c = ((self.frame.to_local(p) - self.grid.origin) / self.grid.size).floor();
+        if !c.is_finite() || !self.grid.contains(c.as_ivec3()) {
+            return 0.0;
+        }
+        self.depth[self.grid.index(c.as_ivec3())] * self.grid.size
+    }
     /// How far `p` (input frame) lies outside the solid, in input units: 0 inside,
     /// `reach` when no solid cell is that near.
     pub fn outside_distance(&self, p: Vec3, reach: f32) -> f32 {

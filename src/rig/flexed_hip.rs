@@ -1,0 +1,170 @@
+//! The hip joint of a flexed thigh, from the body's own shape (issue #12's rule for the
+//! hip at the femoral head, for the seated and knee-up poses where the chain's junction
+//! misses it).
+
+use super::polyline::Polyline;
+use glam::Vec3;
+
+/// The hip joint of a thigh flexed forward against the trunk (seated, a knee raised), or
+/// none for any other thigh. The slices through a flexed hip take in the thigh's root,
+/// and the chain's junction, pulled into the fold, lies in front of and above the joint
+/// (5–9 % of the height on the seated bodies here). The femoral head lies on the thigh's
+/// axis traced back from the knee, as deep inside the buttock as the thigh's axis lies
+/// inside the thigh: that far back from where the axis leaves the body. The axis runs
+/// through the deepest points of the thigh's sections 4–12 % of the height above the
+/// knee (the chain itself bows towards the fold). Taken where that axis points back
+/// (within 45° of `back`, the body's back) and makes at least 45° with the trunk, and lands
+/// 15–32 % of the height from the knee. `pl` runs from the leg's tip, `s_knee` is the knee's arc on it, `depth_at` gives
+/// the depth inside the body.
+pub(crate) fn flexed_hip(
+    pl: &Polyline,
+    s_knee: f32,
+    trunk_up: Vec3,
+    back: Vec3,
+    h: f32,
+    depth_at: &dyn Fn(Vec3) -> f32,
+) -> Option<Vec3> {
+    let knee = pl.at(s_knee);
+    let (lo, hi) = (s_knee + 0.04 * h, s_knee + 0.12 * h);
+    if hi > pl.length() {
+        return None;
+    }
+    let arcs = || (0..=8).map(move |k| lo + (hi - lo) * k as f32 / 8.0);
+    let (_, chain_dir) = pl.line_through(arcs())?;
+    let towards_hip = pl.at(hi) - pl.at(lo);
+    let chain_dir = chain_dir * chain_dir.dot(towards_hip).signum();
+    let centres: Vec<Vec3> = arcs()
+        .filter_map(|s| deepest_in_section(pl.at(s), chain_dir, 0.07 * h, depth_at))
+        .collect();
+    if centres.len() < 5 {
+        return None;
+    }
+    let fit = crate::skeleton::normalize::pca(&centres);
+    let u = fit.axes[0] * fit.axes[0].dot(chain_dir).signum();
+    let flexed =
+        u.dot(trunk_up) < 45f32.to_radians().cos() && u.dot(back) >= 45f32.to_radians().cos();
+    if !flexed || !u.is_finite() {
+        return None;
+    }
+    let mut radii: Vec<f32> = centres.iter().map(|&c| depth_at(c)).collect();
+    radii.sort_by(f32::total_cmp);
+    let radius = radii[radii.len() / 2];
+    let step = 0.003 * h;
+    let exit = (1..=200)
+        .map(|k| fit.mean + u * (k as f32 * step))
+        .find(|&p| depth_at(p) <= 0.0)?;
+    let hip = exit - u * radius;
+    (radius > 0.0 && (0.15 * h..=0.32 * h).contains(&(hip - knee).length())).then_some(hip)
+}
+
+/// The middle of the deepest part of the body's section through `p` square to `u`,
+/// within `reach` of `p`: the centroid of the samples at least 0.8 of the deepest.
+pub(crate) fn deepest_in_section(
+    p: Vec3,
+    u: Vec3,
+    reach: f32,
+    depth_at: &dyn Fn(Vec3) -> f32,
+) -> Option<Vec3> {
+    const N: i32 = 12;
+    let a = u.any_orthonormal_vector();
+    let b = u.cross(a);
+    let step = reach / N as f32;
+    let samples: Vec<(Vec3, f32)> = (-N..=N)
+        .flat_map(|i| (-N..=N).map(move |j| (i, j)))
+        .map(|(i, j)| {
+            let q = p + a * (i as f32 * step) + b * (j as f32 * step);
+            (q, depth_at(q))
+        })
+        .collect();
+    let deepest = samples.iter().map(|s| s.1).fold(0.0, f32::max);
+    if deepest <= 0.0 {
+        return None;
+    }
+    let near: Vec<Vec3> = samples
+        .iter()
+        .filter(|s| s.1 >= 0.8 * deepest)
+        .map(|s| s.0)
+        .collect();
+    Some(near.iter().copied().sum::<Vec3>() / near.len() as f32)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Depth inside a union of capsules (segment a–b, radius r).
+    fn capsules(p: Vec3, caps: &[(Vec3, Vec3, f32)]) -> f32 {
+        caps.iter()
+            .map(|&(a, b, r)| r - (p - crate::geometry::closest_on_segment(p, a, b)).length())
+            .fold(0.0, f32::max)
+    }
+
+    /// A seated body: a trunk up y, a thigh forward along z at x = 0.1, a shin down.
+    fn seated(p: Vec3) -> f32 {
+        let v = Vec3::new;
+        capsules(
+            p,
+            &[
+                (v(0.0, 0.05, 0.0), v(0.0, 0.7, 0.0), 0.15),
+                (v(0.1, 0.0, -0.05), v(0.1, 0.0, 0.45), 0.08),
+                (v(0.1, 0.0, 0.45), v(0.1, -0.45, 0.45), 0.06),
+            ],
+        )
+    }
+
+    #[test]
+    fn a_seated_thighs_hip_lies_on_its_axis_behind_the_chains_junction() {
+        let v = Vec3::new;
+        // From the foot up the shin, then back along the thigh, bowing up into the fold
+        // to a junction 10 cm above and 15 cm in front of the thigh's end.
+        let mut pts = vec![v(0.1, -0.45, 0.47), v(0.1, 0.0, 0.45)];
+        pts.extend((1..=8).map(|k| {
+            let t = k as f32 / 8.0;
+            v(0.1 - 0.1 * t, 0.1 * t * t, 0.45 - 0.35 * t)
+        }));
+        let pl = Polyline::new(pts);
+        let s_knee = pl.arc_at_nearest_vertex(v(0.1, 0.0, 0.45)).unwrap_or(0.0);
+        let hip = flexed_hip(&pl, s_knee, Vec3::Y, -Vec3::Z, 1.8, &seated);
+        let hip = hip.expect("a flexed thigh");
+        // On the thigh's axis (x = 0.1, y = 0), a thigh's depth in from its rear end.
+        assert!((hip.x - 0.1).abs() < 0.015 && hip.y.abs() < 0.015, "{hip}");
+        assert!((hip.z - (-0.13 + 0.08)).abs() < 0.02, "{hip}");
+        assert!(seated(hip) > 0.0, "{hip}");
+    }
+
+    #[test]
+    fn a_thigh_along_the_trunk_is_left_to_the_chain() {
+        let v = Vec3::new;
+        let standing = |p: Vec3| {
+            capsules(
+                p,
+                &[
+                    (v(0.0, 0.9, 0.0), v(0.0, 1.5, 0.0), 0.15),
+                    (v(0.1, 0.5, 0.0), v(0.1, 0.95, 0.0), 0.08),
+                ],
+            )
+        };
+        let pl = Polyline::new(
+            (0..=10)
+                .map(|k| v(0.1, 0.5 + 0.05 * k as f32, 0.0))
+                .collect(),
+        );
+        assert!(flexed_hip(&pl, 0.0, Vec3::Y, -Vec3::Z, 1.0, &standing).is_none());
+        // Nor a thigh raised sideways (a tree pose): its axis does not point back.
+        let side = Polyline::new(
+            (0..=10)
+                .map(|k| v(0.5 - 0.04 * k as f32, 0.9, 0.0))
+                .collect(),
+        );
+        let tree = |p: Vec3| {
+            capsules(
+                p,
+                &[
+                    (v(0.0, 0.9, 0.0), v(0.0, 1.5, 0.0), 0.15),
+                    (v(0.1, 0.9, 0.0), v(0.5, 0.9, 0.0), 0.08),
+                ],
+            )
+        };
+        assert!(flexed_hip(&side, 0.0, Vec3::Y, -Vec3::Z, 1.0, &tree).is_none());
+    }
+}
