@@ -353,7 +353,9 @@ fn elbow_corner(pl: &Polyline, s_end: f32, h: f32) -> Option<(f32, Vec3)> {
 
 /// The hip joints: front-to-back at the spine's depth (the torso line nearest, moved
 /// `back`), left-right and height from the thighs, then symmetric and level; a flexed
-/// thigh's hip (`flexed`, [`flexed_hip`]) is placed from the body instead.
+/// thigh's hip (`flexed`, [`flexed_hip`]) is placed from the body instead, and a
+/// standing leg beside it takes its depth (a knee raised: the torso line's junction lay
+/// 2–5 % of the height in front of the standing leg's hip joint).
 fn place_hips(
     l: &mut Limb,
     r: &mut Limb,
@@ -369,6 +371,13 @@ fn place_hips(
         } else if let Some(c) = closest_on(torso, leg.root) {
             leg.root += f.front * (c - leg.root).dot(f.front) + back;
         }
+    }
+    // One pelvis: a standing leg beside a flexed one takes its depth, not the torso
+    // line's, which the raised thigh's root pulls forward.
+    match flexed {
+        [Some(p), None] => r.root += f.front * (p - r.root).dot(f.front),
+        [None, Some(p)] => l.root += f.front * (p - l.root).dot(f.front),
+        _ => {}
     }
     symmetric_hips(&mut l.root, &mut r.root, f.left, neck, f.h);
 }
@@ -570,6 +579,40 @@ mod tests {
         let ankle = on_lower_axis(&pl, s, 1.8);
         assert!(ankle.z.abs() < 1e-3 && ankle.x.abs() < 1e-3, "{ankle}");
         assert!((ankle.y - 0.06).abs() < 1e-3, "{ankle}");
+    }
+
+    #[test]
+    fn a_standing_leg_beside_a_flexed_one_takes_its_depth() {
+        let v = Vec3::new;
+        let f = Frame {
+            up: Vec3::Y,
+            front: Vec3::Z,
+            left: Vec3::X,
+            h: 1.7,
+        };
+        let limb = |root: Vec3| Limb {
+            root,
+            mid: root - Vec3::Y * 0.4,
+            end: root - Vec3::Y * 0.8,
+            tip: root - Vec3::Y * 0.8 + Vec3::Z * 0.2,
+            mid_conf: 0.5,
+            s_mid: 0.6,
+        };
+        // The torso line's junction lies 6 cm in front, where the raised thigh joins.
+        let torso = Polyline::new(vec![v(0.0, 0.95, 0.06), v(0.0, 1.45, 0.0)]);
+        let (mut l, mut r) = (limb(v(0.09, 0.95, 0.05)), limb(v(-0.09, 0.95, 0.05)));
+        let flexed = [Some(v(0.09, 0.95, -0.01)), None];
+        place_hips(
+            &mut l,
+            &mut r,
+            &torso,
+            f,
+            Vec3::ZERO,
+            v(0.0, 1.45, 0.0),
+            flexed,
+        );
+        assert!((l.root.z - (-0.01)).abs() < 1e-4, "{}", l.root);
+        assert!((r.root.z - l.root.z).abs() < 1e-4, "{} {}", l.root, r.root);
     }
 
     #[test]
