@@ -236,15 +236,21 @@ fn head_line(sk: &CurveSkeleton) -> Polyline {
     Polyline::new(pts)
 }
 
+/// How far from the toe tip an ankle's corner may lie, at least, in nominal feet.
+const ANKLE_FROM_TIP: f32 = 0.8;
+
 /// A limb from its tip: the end joint (wrist, ankle) at `tip_len`, the middle joint at
 /// the bend or by proportion, the root joint by proportion.
 fn read_limb(pl: &Polyline, spec: &LimbSpec, h: f32) -> Limb {
     let (tip_len, lower, upper) = (spec.tip_len, spec.lower, spec.upper);
     let mut s_end = (tip_len * h).min(pl.length() * 0.3);
     if spec.corner {
-        // The ankle is the corner where the shin turns into the foot.
+        // The ankle is the corner where the shin turns into the foot, at least 0.8 of a
+        // nominal foot from the toe tip: a bend nearer is in the toes (a kneeling body's
+        // foot, pointed along the floor, bends only there: 0.55–0.71 of a foot from the
+        // tip; the ankles' corners of the dev and artists' meshes lie at 0.88–1.1).
         let (s, depth) = pl.bend(0.0, (2.2 * tip_len * h).min(pl.length() * 0.5));
-        if depth > 0.15 * tip_len * h {
+        if depth > 0.15 * tip_len * h && s >= ANKLE_FROM_TIP * tip_len * h {
             s_end = s;
         }
     }
@@ -579,6 +585,31 @@ mod tests {
         let ankle = on_lower_axis(&pl, s, 1.8);
         assert!(ankle.z.abs() < 1e-3 && ankle.x.abs() < 1e-3, "{ankle}");
         assert!((ankle.y - 0.06).abs() < 1e-3, "{ankle}");
+    }
+
+    #[test]
+    fn a_kneeling_foots_toe_bend_is_not_its_ankle() {
+        let v = Vec3::new;
+        let h = 1.7;
+        // From the toe tip: the toes bent down to the floor 3 cm from the tip, then the
+        // pointed foot and the shin in one straight line along it, the knee 55 cm on.
+        let pl = Polyline::new(vec![
+            v(0.0, 0.0, -0.62),
+            v(0.0, 0.06, -0.60),
+            v(0.0, 0.07, -0.05),
+            v(0.0, 0.5, 0.0),
+        ]);
+        let leg = read_limb(&pl, &LEG, h);
+        let along = pl.arc_at_nearest_point(leg.end).unwrap_or(0.0);
+        assert!(
+            along > 0.8 * proportion::FOOT * h,
+            "ankle {} at {along}",
+            leg.end
+        );
+        // A shin turning into a foot at the ankle keeps its corner.
+        let standing = Polyline::new(vec![v(0.0, 0.02, 0.2), v(0.0, 0.07, 0.0), v(0.0, 0.5, 0.0)]);
+        let leg = read_limb(&standing, &LEG, h);
+        assert!((leg.end - v(0.0, 0.07, 0.0)).length() < 0.02, "{}", leg.end);
     }
 
     #[test]
