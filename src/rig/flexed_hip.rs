@@ -8,7 +8,7 @@ use glam::Vec3;
 /// The hip joint of a thigh flexed forward against the trunk (seated, a knee raised), or
 /// none for any other thigh. The slices through a flexed hip take in the thigh's root,
 /// and the chain's junction, pulled into the fold, lies in front of and above the joint
-/// (5–9 % of the height on the seated bodies here). The femoral head lies on the thigh's
+/// (4–9 % of the height on the seated bodies here). The femoral head lies on the thigh's
 /// axis traced back from the knee, as deep inside the buttock as the thigh's axis lies
 /// inside the thigh: that far back from where the axis leaves the body. The axis runs
 /// through the deepest points of the thigh's sections 4–12 % of the height above the
