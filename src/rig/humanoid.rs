@@ -6,7 +6,7 @@
 //! distances as fractions of standing height, measured along the limb from its
 //! extremity, so they hold in any pose).
 
-use super::flexed_hip::flexed_hip;
+use super::flexed_thigh::flexed_thigh;
 use super::joints::{link_parents, Bone, Joint, Rig};
 use super::polyline::{chain_polyline, closest_on, Polyline};
 use crate::skeleton::graph::{Chain, CurveSkeleton};
@@ -109,7 +109,7 @@ pub fn build_rig(sk: &CurveSkeleton, up: Vec3, front: Vec3, height: f32) -> Rig 
 }
 
 /// [`build_rig`] with the body's depth at a point (input units, 0 outside), which
-/// places the hip joints of flexed thighs ([`super::flexed_hip`]).
+/// places the hip and knee joints of flexed thighs ([`super::flexed_thigh`]).
 pub fn build_rig_in(
     sk: &CurveSkeleton,
     up: Vec3,
@@ -147,12 +147,18 @@ pub fn build_rig_in(
         read_limb(&plr, &LEG, f.h),
     );
     let trunk_up = (neck - torso.at(0.0)).normalize_or(f.up);
-    let flexed = body.map_or([None, None], |depth_at| {
+    let thighs = body.map_or([None, None], |depth_at| {
         [
-            flexed_hip(&pll, lgl.s_mid, trunk_up, -f.front, f.h, depth_at),
-            flexed_hip(&plr, lgr.s_mid, trunk_up, -f.front, f.h, depth_at),
+            flexed_thigh(&pll, lgl.s_mid, trunk_up, -f.front, f.h, depth_at),
+            flexed_thigh(&plr, lgr.s_mid, trunk_up, -f.front, f.h, depth_at),
         ]
     });
+    for (leg, thigh) in [(&mut lgl, thighs[0]), (&mut lgr, thighs[1])] {
+        if let Some(t) = thigh {
+            leg.mid = t.knee;
+        }
+    }
+    let flexed = thighs.map(|t| t.map(|t| t.hip));
     // The spine runs behind the torso's centre line, and the hip joints with it: the
     // centre line moved back by SPINE_BACK of the height. The neck and the skull base
     // are not moved: the skeleton's neck line already runs at the cervical spine
@@ -359,7 +365,7 @@ fn elbow_corner(pl: &Polyline, s_end: f32, h: f32) -> Option<(f32, Vec3)> {
 
 /// The hip joints: front-to-back at the spine's depth (the torso line nearest, moved
 /// `back`), left-right and height from the thighs, then symmetric and level; a flexed
-/// thigh's hip (`flexed`, [`flexed_hip`]) is placed from the body instead, and a
+/// thigh's hip (`flexed`, [`flexed_thigh`]) is placed from the body instead, and a
 /// standing leg beside it takes its depth (a knee raised: the torso line's junction lay
 /// 2–5 % of the height in front of the standing leg's hip joint).
 fn place_hips(

@@ -2,8 +2,8 @@
 //!
 //! - [`humanoid`]: joints at anatomical places on the skeleton's chains, a hierarchy
 //!   rooted at the hips, the person's left told from their right ([`build_rig`]).
-//! - [`flexed_hip`]: the hip joint of a thigh flexed against the trunk, from the
-//!   body's depth.
+//! - [`flexed_thigh`]: the hip and knee joints of a thigh flexed against the trunk,
+//!   from the body's depth.
 //! - [`body_fit`]: joints fitted to the body itself once the rig stands (ankles above the
 //!   heels, elbows and knees brought back inside).
 //! - [`check`]: the self-check every rig passes before anything is written, or the
@@ -16,7 +16,7 @@
 
 pub mod body_fit;
 pub mod check;
-pub(crate) mod flexed_hip;
+pub(crate) mod flexed_thigh;
 pub mod humanoid;
 pub mod joints;
 pub(crate) mod polyline;

@@ -1,9 +1,21 @@
-//! The hip joint of a flexed thigh, from the body's own shape (issue #12's rule for the
-//! hip at the femoral head, for the seated and knee-up poses where the chain's junction
-//! misses it).
+//! The hip and knee joints of a flexed thigh, from the body's own shape (issue #12's
+//! rules for the hip at the femoral head and the knee between the condyles, for the
+//! seated and knee-up poses where the chain's junction and its rounded corner miss them).
 
 use super::polyline::Polyline;
 use glam::Vec3;
+
+/// How far inside the front of a flexed knee its joint lies, in thigh depths (the
+/// thigh's axis's depth inside the thigh): the condyles' centre behind the kneecap.
+const KNEE_IN: f32 = 0.6;
+
+/// The joints a flexed thigh gives: the hip (femoral head) and the knee, both on the
+/// thigh's axis.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct FlexedThigh {
+    pub hip: Vec3,
+    pub knee: Vec3,
+}
 
 /// The hip joint of a thigh flexed forward against the trunk (seated, a knee raised), or
 /// none for any other thigh. The slices through a flexed hip take in the thigh's root,
@@ -14,16 +26,18 @@ use glam::Vec3;
 /// through the deepest points of the thigh's sections 4–12 % of the height above the
 /// knee (the chain itself bows towards the fold). Taken where that axis points back
 /// (within 45° of `back`, the body's back) and makes at least 45° with the trunk, and lands
-/// 15–32 % of the height from the knee. `pl` runs from the leg's tip, `s_knee` is the knee's arc on it, `depth_at` gives
-/// the depth inside the body.
-pub(crate) fn flexed_hip(
+/// 15–32 % of the height from the knee. The knee lies on the same axis, `KNEE_IN` thigh
+/// depths inside where it leaves the front of the knee: the chain rounds the bend
+/// inside it, 2–6 % of the height behind and below the joint. `pl` runs from the leg's
+/// tip, `s_knee` is the knee's arc on it, `depth_at` gives the depth inside the body.
+pub(crate) fn flexed_thigh(
     pl: &Polyline,
     s_knee: f32,
     trunk_up: Vec3,
     back: Vec3,
     h: f32,
     depth_at: &dyn Fn(Vec3) -> f32,
-) -> Option<Vec3> {
+) -> Option<FlexedThigh> {
     let knee = pl.at(s_knee);
     let (lo, hi) = (s_knee + 0.04 * h, s_knee + 0.12 * h);
     if hi > pl.length() {
@@ -49,12 +63,15 @@ pub(crate) fn flexed_hip(
     let mut radii: Vec<f32> = centres.iter().map(|&c| depth_at(c)).collect();
     radii.sort_by(f32::total_cmp);
     let radius = radii[radii.len() / 2];
-    let step = 0.003 * h;
-    let exit = (1..=200)
-        .map(|k| fit.mean + u * (k as f32 * step))
-        .find(|&p| depth_at(p) <= 0.0)?;
-    let hip = exit - u * radius;
-    (radius > 0.0 && (0.15 * h..=0.32 * h).contains(&(hip - knee).length())).then_some(hip)
+    let leaves = |dir: Vec3| {
+        (1..=200)
+            .map(|k| fit.mean + dir * (k as f32 * 0.003 * h))
+            .find(|&p| depth_at(p) <= 0.0)
+    };
+    let hip = leaves(u)? - u * radius;
+    let front = leaves(-u)? + u * (KNEE_IN * radius);
+    (radius > 0.0 && (0.15 * h..=0.32 * h).contains(&(hip - knee).length()))
+        .then_some(FlexedThigh { hip, knee: front })
 }
 
 /// The middle of the deepest part of the body's section through `p` square to `u`,
@@ -124,12 +141,19 @@ mod tests {
         }));
         let pl = Polyline::new(pts);
         let s_knee = pl.arc_at_nearest_vertex(v(0.1, 0.0, 0.45)).unwrap_or(0.0);
-        let hip = flexed_hip(&pl, s_knee, Vec3::Y, -Vec3::Z, 1.8, &seated);
-        let hip = hip.expect("a flexed thigh");
+        let thigh = flexed_thigh(&pl, s_knee, Vec3::Y, -Vec3::Z, 1.8, &seated);
+        let FlexedThigh { hip, knee } = thigh.expect("a flexed thigh");
         // On the thigh's axis (x = 0.1, y = 0), a thigh's depth in from its rear end.
         assert!((hip.x - 0.1).abs() < 0.015 && hip.y.abs() < 0.015, "{hip}");
         assert!((hip.z - (-0.13 + 0.08)).abs() < 0.02, "{hip}");
         assert!(seated(hip) > 0.0, "{hip}");
+        // The knee on the axis too, in from the knee's front (z = 0.45 + 0.08) by 0.6 of
+        // the thigh's 8 cm depth.
+        assert!(
+            (knee.x - 0.1).abs() < 0.015 && knee.y.abs() < 0.015,
+            "{knee}"
+        );
+        assert!((knee.z - (0.53 - 0.6 * 0.08)).abs() < 0.015, "{knee}");
     }
 
     #[test]
@@ -149,7 +173,7 @@ mod tests {
                 .map(|k| v(0.1, 0.5 + 0.05 * k as f32, 0.0))
                 .collect(),
         );
-        assert!(flexed_hip(&pl, 0.0, Vec3::Y, -Vec3::Z, 1.0, &standing).is_none());
+        assert!(flexed_thigh(&pl, 0.0, Vec3::Y, -Vec3::Z, 1.0, &standing).is_none());
         // Nor a thigh raised sideways (a tree pose): its axis does not point back.
         let side = Polyline::new(
             (0..=10)
@@ -165,6 +189,6 @@ mod tests {
                 ],
             )
         };
-        assert!(flexed_hip(&side, 0.0, Vec3::Y, -Vec3::Z, 1.0, &tree).is_none());
+        assert!(flexed_thigh(&side, 0.0, Vec3::Y, -Vec3::Z, 1.0, &tree).is_none());
     }
 }
