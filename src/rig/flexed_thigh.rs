@@ -28,7 +28,8 @@ pub(crate) struct FlexedThigh {
 /// (within 45° of `back`, the body's back) and makes at least 45° with the trunk, and lands
 /// 15–32 % of the height from the knee. The knee lies on the same axis, `KNEE_IN` thigh
 /// depths inside where it leaves the front of the knee: the chain rounds the bend
-/// inside it, 2–6 % of the height behind and below the joint. `pl` runs from the leg's
+/// inside it, 2–6 % of the height behind and below the joint (a knee that would move
+/// more than 8 % stays). `pl` runs from the leg's
 /// tip, `s_knee` is the knee's arc on it, `depth_at` gives the depth inside the body.
 pub(crate) fn flexed_thigh(
     pl: &Polyline,
@@ -69,9 +70,20 @@ pub(crate) fn flexed_thigh(
             .find(|&p| depth_at(p) <= 0.0)
     };
     let hip = leaves(u)? - u * radius;
+    // A knee more than 8 % of the height from the chain's bend stays at the bend: the
+    // axis ran on through something touching the knee's front (a hand on it).
     let front = leaves(-u)? + u * (KNEE_IN * radius);
-    (radius > 0.0 && (0.15 * h..=0.32 * h).contains(&(hip - knee).length()))
-        .then_some(FlexedThigh { hip, knee: front })
+    let knee_on_axis = if (front - knee).length() <= 0.08 * h {
+        front
+    } else {
+        knee
+    };
+    (radius > 0.0 && (0.15 * h..=0.32 * h).contains(&(hip - knee).length())).then_some(
+        FlexedThigh {
+            hip,
+            knee: knee_on_axis,
+        },
+    )
 }
 
 /// The middle of the deepest part of the body's section through `p` square to `u`,
