@@ -88,7 +88,7 @@ pub(crate) fn flexed_thigh(
 
 /// The middle of the deepest part of the body's section through `p` square to `u`,
 /// within `reach` of `p`: the centroid of the samples at least 0.8 of the deepest.
-pub(crate) fn deepest_in_section(
+fn deepest_in_section(
     p: Vec3,
     u: Vec3,
     reach: f32,

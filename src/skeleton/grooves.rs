@@ -546,17 +546,22 @@ mod tests {
         Scale::of(1.0, 128.0)
     }
 
+    /// A cut is made, and every cell of it lies in the columns `xs` of a section `w` wide.
+    fn assert_cut_between(cut: &[usize], w: usize, xs: std::ops::RangeInclusive<f32>) {
+        assert!(!cut.is_empty());
+        for &i in cut {
+            let x = (i % w) as f32;
+            assert!(xs.contains(&x), "cut at x {x}");
+        }
+    }
+
     #[test]
     fn an_arm_pressed_into_the_torso_is_parted_along_its_grooves() {
         // A torso 30 × 20 cm, an arm 9 cm across pressed 1.5 cm into its side.
         let (w, h) = (60, 40);
         let s = ellipses(w, h, &[(24.0, 20.0, 11.0, 7.5), (37.5, 20.0, 3.3, 3.3)]);
         let cut = section_cuts(&s, scale());
-        assert!(!cut.is_empty());
-        for &i in &cut {
-            let x = (i % w) as f32;
-            assert!((32.0..=37.0).contains(&x), "cut at x {x}");
-        }
+        assert_cut_between(&cut, w, 32.0..=37.0);
         let mut rest = Section::new(s.mask.clone(), w, h);
         for &i in &cut {
             rest.mask[i] = false;
@@ -584,11 +589,7 @@ mod tests {
         let (w, h) = (50, 40);
         let s = ellipses(w, h, &[(18.0, 20.0, 6.0, 6.5), (29.0, 20.0, 6.0, 6.5)]);
         let cut = section_cuts(&s, scale());
-        assert!(!cut.is_empty());
-        for &i in &cut {
-            let x = (i % w) as f32;
-            assert!((22.0..=25.0).contains(&x), "cut at x {x}");
-        }
+        assert_cut_between(&cut, w, 22.0..=25.0);
     }
 
     #[test]

@@ -31,11 +31,9 @@ impl Body<'_> {
     /// How deep inside the solid `p` (input frame) lies, in input units: its distance to
     /// the nearest cell outside, 0 outside.
     pub fn depth_at(&self, p: Vec3) -> f32 {
-        let c = ((self.frame.to_local(p) - self.grid.origin) / self.grid.size).floor();
-        if !c.is_finite() || !self.grid.contains(c.as_ivec3()) {
-            return 0.0;
-        }
-        self.depth[self.grid.index(c.as_ivec3())] * self.grid.size
+        self.grid
+            .cell_of(self.frame.to_local(p))
+            .map_or(0.0, |c| self.depth[self.grid.index(c)] * self.grid.size)
     }
     /// How far `p` (input frame) lies outside the solid, in input units: 0 inside,
     /// `reach` when no solid cell is that near.
