@@ -9,6 +9,7 @@ use crate::rig::check::{self, RigCheck};
 use crate::rig::skin;
 use crate::rig::{self, Bone, Naming, Rig};
 use crate::skeleton::normalize::{self, BodyFrame};
+use crate::skeleton::resting_hand;
 use crate::skeleton::seams::{self, Seam, SurfaceGraph};
 use crate::skeleton::{self, SkeletonParams, SkeletonResult};
 use crate::surface;
@@ -296,6 +297,29 @@ fn assemble(
     (rig, stature, check)
 }
 
+/// The skeleton `sk` with its arms turned round where the slices reached them from a
+/// resting hand ([`resting_hand`]), judged in the frame of its failed `rig`; none when no
+/// arm is so reached.
+fn arms_turned(sk: &SkeletonResult, rig: &Rig) -> Option<SkeletonResult> {
+    let arms = resting_hand::arms_from_the_shoulder(&sk.skeleton, rig.up, rig.height);
+    if arms.is_empty() {
+        return None;
+    }
+    let mut other = sk.clone();
+    other.skeleton = resting_hand::with_turned_arms(&sk.skeleton, &arms);
+    let frame = &sk.stages.frame;
+    let local: Vec<resting_hand::TurnedArm> = arms
+        .iter()
+        .map(|a| resting_hand::TurnedArm {
+            tip: frame.to_local(a.tip),
+            ..a.clone()
+        })
+        .collect();
+    other.local = resting_hand::with_turned_arms(&sk.local, &local);
+    other.reading.arms_from_the_shoulder = true;
+    Some(other)
+}
+
 /// Extracts the skeleton of a loaded scan and builds its rig (no weights); `--up` and
 /// `--front` from `opts`. A rig that fails its self-check makes the skeleton's next
 /// reading run; when none passes, the scan is refused naming the failed checks (or,
@@ -308,6 +332,10 @@ pub fn rig_of(path: &Path, geometry: &Geometry, opts: &RigOptions) -> Result<Rig
     // The rigs the self-check saw: the one that passed is taken (extraction stops at
     // it); the first offered is the one returned when none passed.
     let (mut first, mut accepted) = (None, None);
+    // The first failed reading whose rig passes with its arms turned round
+    // ([`resting_hand`]): taken, with its skeleton, only when no reading passes as it is
+    // (a hand on a hip that another reading parts is read better there).
+    let mut turned: Option<(SkeletonResult, (Rig, f32, RigCheck))> = None;
     // Each rig built, timed, with its reading and its verdict (for `-v`).
     let mut rigs: Vec<(String, f64)> = Vec::new();
     let t = Instant::now();
@@ -332,11 +360,37 @@ pub fn rig_of(path: &Path, geometry: &Geometry, opts: &RigOptions) -> Result<Rig
             }
             if passed {
                 accepted = Some(assembled);
+                return true;
             }
-            passed
+            if turned.is_some() {
+                return false;
+            }
+            let Some(other) = arms_turned(sk, &assembled.0) else {
+                return false;
+            };
+            let t = Instant::now();
+            let again = assemble(geometry, &pts, &other, opts);
+            rigs.push((
+                format!(
+                    "rig and self-check: {} — {}",
+                    other.reading,
+                    again.2.verdict()
+                ),
+                t.elapsed().as_secs_f64(),
+            ));
+            if again.2.passed() {
+                turned = Some((other, again));
+            }
+            false
         },
-    )
-    .map_err(|e| Error::bad_input(path, refusal(pts.len(), e.0)))?;
+    );
+    let (sk, accepted) = match (accepted, turned, sk) {
+        (None, Some((other, again)), _) => (other, Some(again)),
+        (accepted, _, sk) => (
+            sk.map_err(|e| Error::bad_input(path, refusal(pts.len(), e.0)))?,
+            accepted,
+        ),
+    };
     let extracted = t.elapsed().as_secs_f64();
     let (rig, stature, check) = match accepted.or(first) {
         Some(a) => a,

@@ -16,7 +16,7 @@ use glam::Vec3;
 /// surface tips (head top, fingertips, toe tips): medians over the dev bodies (four
 /// MakeHuman shapes), in line with anthropometric tables. The elbow and knee move to
 /// the limb's bend where it has one, the ankle to the shin–foot corner.
-mod proportion {
+pub(crate) mod proportion {
     /// Head top to skull base (the head joint), from the skeleton's head top: the
     /// surface median (0.092) left the skull base 0.5 % of the height too low on the
     /// dev bodies and 0.3 % on the artists' characters (data/rigged), along the neck.

@@ -80,6 +80,7 @@ pub struct Stages {
 }
 
 /// Everything the stages produced, for the rig, the debug pictures and the tests.
+#[derive(Clone)]
 pub struct SkeletonResult {
     pub stages: Stages,
     /// The skeleton in the body frame (local coordinates).

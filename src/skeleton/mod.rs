@@ -17,8 +17,9 @@
 //! Beyond the paper, for limbs that touch: [`seams`] (sheets of the surface pressed
 //! together, cut from the solid before slicing), [`contact`] (contacts seen in the
 //! region tree, cut and sliced again), [`grooves`] (limbs pressed along the body, parted
-//! along the grooves of the cross-sections) and [`readings`] (the retries: the scan read again
-//! when its rig fails the self-check). The conductor that wires the stages, times them
+//! along the grooves of the cross-sections), [`resting_hand`] (an arm the slices reached
+//! from its hand, turned round to start at the shoulder) and [`readings`] (the retries:
+//! the scan read again when its rig fails the self-check). The conductor that wires the stages, times them
 //! and maps the result back to the input's frame is `decompose` ([`decompose()`] for
 //! stages 1–4, [`skeletonize`] for 5–7, [`extract`] for all with the retries).
 //!
@@ -47,6 +48,8 @@ pub mod seams;
 pub mod contact;
 
 pub mod grooves;
+
+pub mod resting_hand;
 
 pub mod readings;
 

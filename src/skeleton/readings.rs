@@ -31,6 +31,9 @@ pub struct Reading {
     pub grooves_cut: bool,
     /// Whether the extremities were named without the head's width rule.
     pub relaxed_naming: bool,
+    /// Whether arms reached from their resting hands were turned round to start at the
+    /// shoulder ([`crate::skeleton::resting_hand`]).
+    pub arms_from_the_shoulder: bool,
 }
 
 impl Default for Reading {
@@ -42,6 +45,7 @@ impl Default for Reading {
             contacts_cut: false,
             grooves_cut: false,
             relaxed_naming: false,
+            arms_from_the_shoulder: false,
         }
     }
 }
@@ -78,6 +82,9 @@ impl std::fmt::Display for Reading {
         }
         if self.relaxed_naming {
             parts.push("the head named without its width rule".into());
+        }
+        if self.arms_from_the_shoulder {
+            parts.push("arms read from the shoulder".into());
         }
         write!(f, "{}", parts.join(", "))
     }

@@ -50,14 +50,24 @@ impl Body<'_> {
         }
         let r = (reach / size).ceil().clamp(1.0, 64.0) as i32;
         let mut best = reach;
-        for dz in -r..=r {
-            for dy in -r..=r {
-                for dx in -r..=r {
-                    let m = c + IVec3::new(dx, dy, dz);
-                    if !self.grid.contains(m) || self.depth[self.grid.index(m)] <= 0.0 {
-                        continue;
+        // Shell by shell (cells k steps away along some axis): every centre in shell k
+        // lies at least k − ½ cells from q, so once the best is nearer the rest cannot win.
+        for k in 1..=r {
+            if best <= (k as f32 - 0.5) * size {
+                break;
+            }
+            for dz in -k..=k {
+                for dy in -k..=k {
+                    let on_face = dz.abs() == k || dy.abs() == k;
+                    let step = if on_face { 1 } else { 2 * k };
+                    let mut dx = -k;
+                    while dx <= k {
+                        let m = c + IVec3::new(dx, dy, dz);
+                        if self.grid.contains(m) && self.depth[self.grid.index(m)] > 0.0 {
+                            best = best.min((self.grid.centre(m) - q).length());
+                        }
+                        dx += step;
                     }
-                    best = best.min((self.grid.centre(m) - q).length());
                 }
             }
         }
