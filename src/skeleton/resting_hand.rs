@@ -13,6 +13,7 @@
 //! round the hip instead, and a reading that parts it places that hand better.
 
 use crate::rig::humanoid::proportion::HAND;
+use crate::rig::polyline::Polyline;
 use crate::skeleton::graph::{Chain, CurveSkeleton};
 use glam::Vec3;
 
@@ -62,7 +63,9 @@ pub fn arms_from_the_shoulder(sk: &CurveSkeleton, up: Vec3, height: f32) -> Vec<
     if torso.len() < 2 {
         return Vec::new();
     }
-    let arcs = arc_fractions(&torso);
+    let line = Polyline::new(torso.iter().map(|t| t.1).collect());
+    let total = line.length().max(f32::MIN_POSITIVE);
+    let arcs: Vec<f32> = line.arcs().iter().map(|s| s / total).collect();
     // The torso node nearest p, and how far along the torso it lies.
     let nearest = |p: Vec3| {
         torso
@@ -140,17 +143,6 @@ pub fn with_turned_arms(sk: &CurveSkeleton, turned: &[TurnedArm]) -> CurveSkelet
     }
     out.rebuild_edges();
     out
-}
-
-/// Each point's arc length along the polyline, over its whole length (0 to 1).
-fn arc_fractions(pts: &[(usize, Vec3)]) -> Vec<f32> {
-    let mut cum = vec![0.0f32];
-    for w in pts.windows(2) {
-        let last = cum.last().copied().unwrap_or(0.0);
-        cum.push(last + (w[1].1 - w[0].1).length());
-    }
-    let total = cum.last().copied().unwrap_or(0.0).max(f32::MIN_POSITIVE);
-    cum.iter().map(|s| s / total).collect()
 }
 
 /// The index in `chain.nodes` of its lowest node along `up`.
