@@ -227,3 +227,55 @@ fn a_meshs_seams_lie_where_it_touches_itself() {
     }
     assert!(far(&load(&dir.join("neutral_apose.obj"))).is_empty());
 }
+
+/// Issue #18: arms held forward with the hands overlapping. The seams between the two
+/// hands are cut from the solid, and each hand's tip used to stop where the overlap
+/// starts, 5.5 % of the height short of the fingertips; it now grows across them.
+#[test]
+fn overlapping_hands_reach_their_fingertips() {
+    let Some(cases) = shared_cases() else {
+        eprintln!("skipped: no ../shared/data/humans");
+        return;
+    };
+    let path = cases.join("male_arms_forward.obj");
+    let g = load(&path);
+    let (_, r) = slicerig::pipeline::skeleton_of(&path, &g, &SkeletonParams::default())
+        .unwrap_or_else(|e| panic!("{e}"));
+    let truth: serde_json::Value = serde_json::from_slice(
+        &std::fs::read(cases.join("male_arms_forward.joints.json")).expect("joints"),
+    )
+    .expect("parse");
+    let h = truth["height"].as_f64().unwrap_or(1.0) as f32;
+    let labels =
+        std::fs::read_to_string(cases.join("male_arms_forward.segments.txt")).expect("segments");
+    let labels: Vec<&str> = labels.split_whitespace().collect();
+    let sk = &r.skeleton;
+    for (hand, wrist) in [("leftHand", "leftHand"), ("rightHand", "rightHand")] {
+        let w = &truth["joints"][wrist];
+        let w = Vec3::new(
+            w[0].as_f64().unwrap_or(0.0) as f32,
+            w[1].as_f64().unwrap_or(0.0) as f32,
+            w[2].as_f64().unwrap_or(0.0) as f32,
+        );
+        // The hand's fingertip: its vertex farthest from the wrist.
+        let tip = g
+            .positions
+            .iter()
+            .zip(&labels)
+            .filter(|(_, l)| **l == hand)
+            .map(|(p, _)| *p)
+            .max_by(|a, b| a.distance(w).total_cmp(&b.distance(w)))
+            .expect("hand vertices");
+        let near = sk.tips[1..3]
+            .iter()
+            .copied()
+            .chain(sk.nodes.iter().map(|n| n.position))
+            .map(|q| q.distance(tip))
+            .fold(f32::INFINITY, f32::min);
+        assert!(
+            near < 0.03 * h,
+            "{hand}: {:.1} % of the height from the skeleton",
+            100.0 * near / h
+        );
+    }
+}

@@ -195,6 +195,74 @@ pub(crate) fn decompose_peeled(
     })
 }
 
+/// Hands that overlap (arms held forward, one hand over the other) meet along seams,
+/// and the cut takes the overlap out of the solid: the hands' tips, grown through the
+/// cut solid, stop where the overlap starts. They grow through the cells of the seams
+/// between the two hands too — a seam whose two sides lie nearest the two arms' chains,
+/// each ahead of its arm's end; a hand on a thigh meets it along a seam as well, and its
+/// tip must not run on into the thigh.
+/// How alike the two hands' directions must be for their seams to be crossed (cos 45°).
+const SAME_WAY: f32 = std::f32::consts::FRAC_1_SQRT_2;
+
+fn hand_tips_across_seams(sk: &mut CurveSkeleton, stages: &Stages, tip_reach: f32) {
+    let chains: Vec<Vec<Vec3>> = sk.chains().iter().map(|c| sk.chain_points(c)).collect();
+    // The chain (index into `chains`: 2 and 3 are the arms) nearest p.
+    let nearest = |p: Vec3| {
+        chains
+            .iter()
+            .enumerate()
+            .map(|(k, pts)| {
+                let d = pts
+                    .iter()
+                    .map(|q| q.distance_squared(p))
+                    .fold(f32::INFINITY, f32::min);
+                (k, d)
+            })
+            .min_by(|x, y| x.1.total_cmp(&y.1))
+            .map(|(k, _)| k)
+    };
+    // Ahead of an arm's end, along its last points: forearms crossed over each other
+    // meet along a seam behind the hands, and a tip grown across it would run on into
+    // the other arm.
+    let slack = stages.grid.size;
+    let ends = [0, 1].map(|a| {
+        let pts = &chains[2 + a];
+        let end = pts.last().copied().unwrap_or(Vec3::ZERO);
+        let before = pts.get(pts.len().saturating_sub(4)).copied().unwrap_or(end);
+        (end, (end - before).normalize_or_zero())
+    });
+    // Overlapping hands point the same way; forearms crossed over each other point
+    // apart, and their hands lie on the other arm.
+    if ends[0].1.dot(ends[1].1) < SAME_WAY {
+        return;
+    }
+    let ahead = ends.map(|(end, dir)| move |p: Vec3| (p - end).dot(dir) >= -slack);
+    let between: Vec<Seam> = stages
+        .seams
+        .iter()
+        .map(|s| Seam {
+            a: stages.frame.to_local(s.a),
+            b: stages.frame.to_local(s.b),
+            ..*s
+        })
+        .filter(|s| match (nearest(s.a), nearest(s.b)) {
+            (Some(2), Some(3)) => ahead[0](s.a) && ahead[1](s.b),
+            (Some(3), Some(2)) => ahead[1](s.a) && ahead[0](s.b),
+            _ => false,
+        })
+        .collect();
+    if between.is_empty() {
+        return;
+    }
+    let mut depth = stages.depth.clone();
+    for i in seams::seam_cells(&stages.grid, &between) {
+        depth[i] = depth[i].max(1.0);
+    }
+    for a in 0..2 {
+        sk.tips[1 + a] = refine::chain_tip(&stages.grid, &depth, tip_reach, &sk.nodes, &sk.arms[a]);
+    }
+}
+
 /// The cloud normalised (§4.1): its PCA, the body frame, the points in that frame and
 /// their oriented bounding box.
 struct Normalised {
@@ -584,6 +652,7 @@ pub(crate) fn skeletonize_named(
         tip_reach: 0.15 * extent,
     };
     let mut local_sk = refine::build_skeleton(regions, &topo, grid, solid, &stages.depth, &rp);
+    hand_tips_across_seams(&mut local_sk, &stages, rp.tip_reach);
     laps.lap("connect and refine");
 
     // Up: from the feet to the head. Front: the feet point forward.

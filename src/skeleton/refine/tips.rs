@@ -85,7 +85,17 @@ pub(super) fn tip_of(
     nodes: &[SkeletonNode],
     chain: &Chain,
 ) -> Vec3 {
-    let (grid, depth) = (body.grid, body.depth);
+    chain_tip(body.grid, body.depth, params.tip_reach, nodes, chain)
+}
+
+/// [`tip_of`] on any cell depths: `depth > 0` are the cells the tip may grow through.
+pub fn chain_tip(
+    grid: &Grid,
+    depth: &[f32],
+    tip_reach: f32,
+    nodes: &[SkeletonNode],
+    chain: &Chain,
+) -> Vec3 {
     let pts: Vec<Vec3> = chain
         .nodes
         .iter()
@@ -107,6 +117,6 @@ pub(super) fn tip_of(
         .copied()
         .unwrap_or(end);
     let dir = (end - before).normalize_or_zero();
-    let far = farthest_ahead(grid, depth, end, dir, params.tip_reach);
+    let far = farthest_ahead(grid, depth, end, dir, tip_reach);
     far + (far - end).normalize_or_zero() * grid.size * 0.5
 }
