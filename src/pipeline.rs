@@ -9,9 +9,9 @@ use crate::rig::check::{self, RigCheck};
 use crate::rig::skin;
 use crate::rig::{self, Bone, Naming, Rig};
 use crate::skeleton::normalize::{self, BodyFrame};
-use crate::skeleton::resting_hand;
 use crate::skeleton::seams::{self, Seam, SurfaceGraph};
 use crate::skeleton::{self, SkeletonParams, SkeletonResult};
+use crate::skeleton::{resting_hand, skirt};
 use crate::surface;
 use glam::{Mat3, Mat4, Vec3};
 use rayon::prelude::*;
@@ -297,27 +297,38 @@ fn assemble(
     (rig, stature, check)
 }
 
-/// The skeleton `sk` with its arms turned round where the slices reached them from a
-/// resting hand ([`resting_hand`]), judged in the frame of its failed `rig`; none when no
-/// arm is so reached.
-fn arms_turned(sk: &SkeletonResult, rig: &Rig) -> Option<SkeletonResult> {
+/// Other readings of a failed reading's skeleton `sk`, judged in the frame of its
+/// failed `rig`: its arms turned round where the slices reached them from a resting hand
+/// ([`resting_hand`]), and its legs traced up through a skirt ([`skirt`]).
+fn reread(sk: &SkeletonResult, rig: &Rig) -> Vec<SkeletonResult> {
+    let mut out = Vec::new();
     let arms = resting_hand::arms_from_the_shoulder(&sk.skeleton, rig.up, rig.height);
-    if arms.is_empty() {
-        return None;
+    if !arms.is_empty() {
+        let mut other = sk.clone();
+        other.skeleton = resting_hand::with_turned_arms(&sk.skeleton, &arms);
+        let frame = &sk.stages.frame;
+        let local: Vec<resting_hand::TurnedArm> = arms
+            .iter()
+            .map(|a| resting_hand::TurnedArm {
+                tip: frame.to_local(a.tip),
+                ..a.clone()
+            })
+            .collect();
+        other.local = resting_hand::with_turned_arms(&sk.local, &local);
+        other.reading.arms_from_the_shoulder = true;
+        out.push(other);
     }
-    let mut other = sk.clone();
-    other.skeleton = resting_hand::with_turned_arms(&sk.skeleton, &arms);
-    let frame = &sk.stages.frame;
-    let local: Vec<resting_hand::TurnedArm> = arms
-        .iter()
-        .map(|a| resting_hand::TurnedArm {
-            tip: frame.to_local(a.tip),
-            ..a.clone()
-        })
-        .collect();
-    other.local = resting_hand::with_turned_arms(&sk.local, &local);
-    other.reading.arms_from_the_shoulder = true;
-    Some(other)
+    if let Some(legs) = skirt::legs_through_the_skirt(&sk.skeleton, rig.up, rig.height) {
+        let mut other = sk.clone();
+        // The same node indices in the body frame: the local skeleton's chains follow.
+        other.local.torso = legs.torso.clone();
+        other.local.legs = legs.legs.clone();
+        other.local.rebuild_edges();
+        other.skeleton = legs;
+        other.reading.legs_through_the_skirt = true;
+        out.push(other);
+    }
+    out
 }
 
 /// Extracts the skeleton of a loaded scan and builds its rig (no weights); `--up` and
@@ -332,9 +343,10 @@ pub fn rig_of(path: &Path, geometry: &Geometry, opts: &RigOptions) -> Result<Rig
     // The rigs the self-check saw: the one that passed is taken (extraction stops at
     // it); the first offered is the one returned when none passed.
     let (mut first, mut accepted) = (None, None);
-    // The first failed reading whose rig passes with its arms turned round
-    // ([`resting_hand`]): taken, with its skeleton, only when no reading passes as it is
-    // (a hand on a hip that another reading parts is read better there).
+    // The first failed reading whose rig passes when read again ([`reread`]: its arms
+    // turned round, its legs traced up through a skirt): taken, with its skeleton, only
+    // when no reading passes as it is (a hand on a hip that another reading parts is
+    // read better there).
     let mut turned: Option<(SkeletonResult, (Rig, f32, RigCheck))> = None;
     // Each rig built, timed, with its reading and its verdict (for `-v`).
     let mut rigs: Vec<(String, f64)> = Vec::new();
@@ -365,21 +377,21 @@ pub fn rig_of(path: &Path, geometry: &Geometry, opts: &RigOptions) -> Result<Rig
             if turned.is_some() {
                 return false;
             }
-            let Some(other) = arms_turned(sk, &assembled.0) else {
-                return false;
-            };
-            let t = Instant::now();
-            let again = assemble(geometry, &pts, &other, opts);
-            rigs.push((
-                format!(
-                    "rig and self-check: {} — {}",
-                    other.reading,
-                    again.2.verdict()
-                ),
-                t.elapsed().as_secs_f64(),
-            ));
-            if again.2.passed() {
-                turned = Some((other, again));
+            for other in reread(sk, &assembled.0) {
+                let t = Instant::now();
+                let again = assemble(geometry, &pts, &other, opts);
+                rigs.push((
+                    format!(
+                        "rig and self-check: {} — {}",
+                        other.reading,
+                        again.2.verdict()
+                    ),
+                    t.elapsed().as_secs_f64(),
+                ));
+                if again.2.passed() {
+                    turned = Some((other, again));
+                    break;
+                }
             }
             false
         },

@@ -18,7 +18,8 @@
 //! together, cut from the solid before slicing), [`contact`] (contacts seen in the
 //! region tree, cut and sliced again), [`grooves`] (limbs pressed along the body, parted
 //! along the grooves of the cross-sections), [`resting_hand`] (an arm the slices reached
-//! from its hand, turned round to start at the shoulder) and [`readings`] (the retries:
+//! from its hand, turned round to start at the shoulder), [`skirt`] (legs parted only at a
+//! skirt's hem, traced up to the pelvis) and [`readings`] (the retries:
 //! the scan read again when its rig fails the self-check). The conductor that wires the stages, times them
 //! and maps the result back to the input's frame is `decompose` ([`decompose()`] for
 //! stages 1–4, [`skeletonize`] for 5–7, [`extract`] for all with the retries).
@@ -50,6 +51,8 @@ pub mod contact;
 pub mod grooves;
 
 pub mod resting_hand;
+
+pub mod skirt;
 
 pub mod readings;
 

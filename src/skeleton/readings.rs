@@ -34,6 +34,9 @@ pub struct Reading {
     /// Whether arms reached from their resting hands were turned round to start at the
     /// shoulder ([`crate::skeleton::resting_hand`]).
     pub arms_from_the_shoulder: bool,
+    /// Whether legs parted only below a skirt were traced up to the pelvis
+    /// ([`crate::skeleton::skirt`]).
+    pub legs_through_the_skirt: bool,
 }
 
 impl Default for Reading {
@@ -46,6 +49,7 @@ impl Default for Reading {
             grooves_cut: false,
             relaxed_naming: false,
             arms_from_the_shoulder: false,
+            legs_through_the_skirt: false,
         }
     }
 }
@@ -85,6 +89,9 @@ impl std::fmt::Display for Reading {
         }
         if self.arms_from_the_shoulder {
             parts.push("arms read from the shoulder".into());
+        }
+        if self.legs_through_the_skirt {
+            parts.push("legs traced up through the skirt".into());
         }
         write!(f, "{}", parts.join(", "))
     }
