@@ -35,6 +35,9 @@ OUTFITS = {
     "suit": ["base/clothes/male_casualsuit01/male_casualsuit01"],
     "dress": ["base/clothes/female_elegantsuit01/female_elegantsuit01"],
     "long_hair": ["base/hair/long01/long01", "base/clothes/female_casualsuit01/female_casualsuit01"],
+    # MakeHuman's skirt helper: the tube its skirts are fitted to, from the waist down
+    # over both legs (a long skirt that joins the legs down to the calves).
+    "long_skirt": ["debug/clothes/helpersdebug/skirthelper"],
 }
 CLOTHED_POSES = ["apose", "arms_down", "hands_on_thighs"]
 
