@@ -333,9 +333,10 @@ fn reread(sk: &SkeletonResult, rig: &Rig) -> Vec<SkeletonResult> {
 
 /// Extracts the skeleton of a loaded scan and builds its rig (no weights); `--up` and
 /// `--front` from `opts`. A rig that fails its self-check makes the skeleton's next
-/// reading run; when none passes, the scan is refused naming the failed checks (or,
-/// with `allow_doubtful`, the first rig is returned with its failures). Errors name the
-/// file.
+/// reading run, and is read again ([`reread`]); when no reading passes as it is, the
+/// first re-read rig that passes is taken; when none does, the scan is refused naming
+/// the failed checks (or, with `allow_doubtful`, the first rig is returned with its
+/// failures). Errors name the file.
 pub fn rig_of(path: &Path, geometry: &Geometry, opts: &RigOptions) -> Result<Rigged> {
     let t = Instant::now();
     let pts = slicing_points_within(geometry, opts.params.max_points);
@@ -347,7 +348,7 @@ pub fn rig_of(path: &Path, geometry: &Geometry, opts: &RigOptions) -> Result<Rig
     // turned round, its legs traced up through a skirt): taken, with its skeleton, only
     // when no reading passes as it is (a hand on a hip that another reading parts is
     // read better there).
-    let mut turned: Option<(SkeletonResult, (Rig, f32, RigCheck))> = None;
+    let mut reread_rig: Option<(SkeletonResult, (Rig, f32, RigCheck))> = None;
     // Each rig built, timed, with its reading and its verdict (for `-v`).
     let mut rigs: Vec<(String, f64)> = Vec::new();
     let t = Instant::now();
@@ -374,7 +375,7 @@ pub fn rig_of(path: &Path, geometry: &Geometry, opts: &RigOptions) -> Result<Rig
                 accepted = Some(assembled);
                 return true;
             }
-            if turned.is_some() {
+            if reread_rig.is_some() {
                 return false;
             }
             for other in reread(sk, &assembled.0) {
@@ -389,14 +390,14 @@ pub fn rig_of(path: &Path, geometry: &Geometry, opts: &RigOptions) -> Result<Rig
                     t.elapsed().as_secs_f64(),
                 ));
                 if again.2.passed() {
-                    turned = Some((other, again));
+                    reread_rig = Some((other, again));
                     break;
                 }
             }
             false
         },
     );
-    let (sk, accepted) = match (accepted, turned, sk) {
+    let (sk, accepted) = match (accepted, reread_rig, sk) {
         (None, Some((other, again)), _) => (other, Some(again)),
         (accepted, _, sk) => (
             sk.map_err(|e| Error::bad_input(path, refusal(pts.len(), e.0)))?,
