@@ -298,42 +298,48 @@ fn assemble(
 }
 
 /// Other readings of a failed reading's skeleton `sk`, judged in the frame of its
-/// failed `rig`: its arms turned round where the slices reached them from a resting hand
-/// ([`resting_hand`]), and its legs traced up through a skirt ([`skirt`]).
-fn reread(sk: &SkeletonResult, rig: &Rig) -> Vec<SkeletonResult> {
-    let mut out = Vec::new();
+/// failed `rig`, in the order they are tried: [`arms_turned`], [`legs_through_skirt`].
+const REREADINGS: [fn(&SkeletonResult, &Rig) -> Option<SkeletonResult>; 2] =
+    [arms_turned, legs_through_skirt];
+
+/// `sk` with its arms turned round where the slices reached them from a resting hand
+/// ([`resting_hand`]); none when no arm is so reached.
+fn arms_turned(sk: &SkeletonResult, rig: &Rig) -> Option<SkeletonResult> {
     let arms = resting_hand::arms_from_the_shoulder(&sk.skeleton, rig.up, rig.height);
-    if !arms.is_empty() {
-        let mut other = sk.clone();
-        other.skeleton = resting_hand::with_turned_arms(&sk.skeleton, &arms);
-        let frame = &sk.stages.frame;
-        let local: Vec<resting_hand::TurnedArm> = arms
-            .iter()
-            .map(|a| resting_hand::TurnedArm {
-                tip: frame.to_local(a.tip),
-                ..a.clone()
-            })
-            .collect();
-        other.local = resting_hand::with_turned_arms(&sk.local, &local);
-        other.reading.arms_from_the_shoulder = true;
-        out.push(other);
+    if arms.is_empty() {
+        return None;
     }
-    if let Some(legs) = skirt::legs_through_the_skirt(&sk.skeleton, rig.up, rig.height) {
-        let mut other = sk.clone();
-        // The same node indices in the body frame: the local skeleton's chains follow.
-        other.local.torso = legs.torso.clone();
-        other.local.legs = legs.legs.clone();
-        other.local.rebuild_edges();
-        other.skeleton = legs;
-        other.reading.legs_through_the_skirt = true;
-        out.push(other);
-    }
-    out
+    let mut other = sk.clone();
+    other.skeleton = resting_hand::with_turned_arms(&sk.skeleton, &arms);
+    let frame = &sk.stages.frame;
+    let local: Vec<resting_hand::TurnedArm> = arms
+        .iter()
+        .map(|a| resting_hand::TurnedArm {
+            tip: frame.to_local(a.tip),
+            ..a.clone()
+        })
+        .collect();
+    other.local = resting_hand::with_turned_arms(&sk.local, &local);
+    other.reading.arms_from_the_shoulder = true;
+    Some(other)
+}
+
+/// `sk` with its legs traced up through a skirt ([`skirt`]); none when they part high.
+fn legs_through_skirt(sk: &SkeletonResult, rig: &Rig) -> Option<SkeletonResult> {
+    let legs = skirt::legs_through_the_skirt(&sk.skeleton, rig.up, rig.height)?;
+    let mut other = sk.clone();
+    // The same node indices in the body frame: the local skeleton's chains follow.
+    other.local.torso = legs.torso.clone();
+    other.local.legs = legs.legs.clone();
+    other.local.rebuild_edges();
+    other.skeleton = legs;
+    other.reading.legs_through_the_skirt = true;
+    Some(other)
 }
 
 /// Extracts the skeleton of a loaded scan and builds its rig (no weights); `--up` and
 /// `--front` from `opts`. A rig that fails its self-check makes the skeleton's next
-/// reading run, and is read again ([`reread`]); when no reading passes as it is, the
+/// reading run, and is read again ([`REREADINGS`]); when no reading passes as it is, the
 /// first re-read rig that passes is taken; when none does, the scan is refused naming
 /// the failed checks (or, with `allow_doubtful`, the first rig is returned with its
 /// failures). Errors name the file.
@@ -344,7 +350,7 @@ pub fn rig_of(path: &Path, geometry: &Geometry, opts: &RigOptions) -> Result<Rig
     // The rigs the self-check saw: the one that passed is taken (extraction stops at
     // it); the first offered is the one returned when none passed.
     let (mut first, mut accepted) = (None, None);
-    // The first failed reading whose rig passes when read again ([`reread`]: its arms
+    // The first failed reading whose rig passes when read again ([`REREADINGS`]: its arms
     // turned round, its legs traced up through a skirt): taken, with its skeleton, only
     // when no reading passes as it is (a hand on a hip that another reading parts is
     // read better there).
@@ -378,7 +384,8 @@ pub fn rig_of(path: &Path, geometry: &Geometry, opts: &RigOptions) -> Result<Rig
             if reread_rig.is_some() {
                 return false;
             }
-            for other in reread(sk, &assembled.0) {
+            // Each re-reading is built only when the one before it did not pass.
+            for other in REREADINGS.iter().filter_map(|f| f(sk, &assembled.0)) {
                 let t = Instant::now();
                 let again = assemble(geometry, &pts, &other, opts);
                 rigs.push((

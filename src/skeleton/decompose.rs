@@ -195,16 +195,19 @@ pub(crate) fn decompose_peeled(
     })
 }
 
+/// How alike the two hands' directions must be for their seams to be crossed (cos 45°).
+const SAME_WAY: f32 = std::f32::consts::FRAC_1_SQRT_2;
+
 /// Hands that overlap (arms held forward, one hand over the other) meet along seams,
 /// and the cut takes the overlap out of the solid: the hands' tips, grown through the
 /// cut solid, stop where the overlap starts. They grow through the cells of the seams
 /// between the two hands too — a seam whose two sides lie nearest the two arms' chains,
 /// each ahead of its arm's end; a hand on a thigh meets it along a seam as well, and its
 /// tip must not run on into the thigh.
-/// How alike the two hands' directions must be for their seams to be crossed (cos 45°).
-const SAME_WAY: f32 = std::f32::consts::FRAC_1_SQRT_2;
-
 fn hand_tips_across_seams(sk: &mut CurveSkeleton, stages: &Stages, tip_reach: f32) {
+    if stages.seams.is_empty() {
+        return;
+    }
     let chains: Vec<Vec<Vec3>> = sk.chains().iter().map(|c| sk.chain_points(c)).collect();
     // The chain (index into `chains`: 2 and 3 are the arms) nearest p.
     let nearest = |p: Vec3| {
@@ -221,30 +224,24 @@ fn hand_tips_across_seams(sk: &mut CurveSkeleton, stages: &Stages, tip_reach: f3
             .min_by(|x, y| x.1.total_cmp(&y.1))
             .map(|(k, _)| k)
     };
-    // Ahead of an arm's end, along its last points: forearms crossed over each other
-    // meet along a seam behind the hands, and a tip grown across it would run on into
-    // the other arm.
-    let slack = stages.grid.size;
-    let ends = [0, 1].map(|a| {
-        let pts = &chains[2 + a];
-        let end = pts.last().copied().unwrap_or(Vec3::ZERO);
-        let before = pts.get(pts.len().saturating_sub(4)).copied().unwrap_or(end);
-        (end, (end - before).normalize_or_zero())
-    });
+    // Each hand's end and the way its tip grows (as `refine::chain_tip` reads them).
+    let (Some(e0), Some(e1)) = (
+        refine::end_and_direction(&chains[2], sk.arms[0].part),
+        refine::end_and_direction(&chains[3], sk.arms[1].part),
+    ) else {
+        return;
+    };
     // Overlapping hands point the same way; forearms crossed over each other point
     // apart, and their hands lie on the other arm.
-    if ends[0].1.dot(ends[1].1) < SAME_WAY {
+    if e0.1.dot(e1.1) < SAME_WAY {
         return;
     }
-    let ahead = ends.map(|(end, dir)| move |p: Vec3| (p - end).dot(dir) >= -slack);
-    let between: Vec<Seam> = stages
-        .seams
-        .iter()
-        .map(|s| Seam {
-            a: stages.frame.to_local(s.a),
-            b: stages.frame.to_local(s.b),
-            ..*s
-        })
+    // Ahead of an arm's end: crossed forearms meet along a seam behind the hands, and a
+    // tip grown across it would run on into the other arm.
+    let slack = stages.grid.size;
+    let ahead = [e0, e1].map(|(end, dir)| move |p: Vec3| (p - end).dot(dir) >= -slack);
+    let between: Vec<Seam> = seams_to_local(&stages.frame, &stages.seams)
+        .into_iter()
         .filter(|s| match (nearest(s.a), nearest(s.b)) {
             (Some(2), Some(3)) => ahead[0](s.a) && ahead[1](s.b),
             (Some(3), Some(2)) => ahead[1](s.a) && ahead[0](s.b),
@@ -261,6 +258,18 @@ fn hand_tips_across_seams(sk: &mut CurveSkeleton, stages: &Stages, tip_reach: f3
     for a in 0..2 {
         sk.tips[1 + a] = refine::chain_tip(&stages.grid, &depth, tip_reach, &sk.nodes, &sk.arms[a]);
     }
+}
+
+/// Seams given in the input's frame, in the body frame.
+fn seams_to_local(frame: &BodyFrame, seams: &[Seam]) -> Vec<Seam> {
+    seams
+        .iter()
+        .map(|s| Seam {
+            a: frame.to_local(s.a),
+            b: frame.to_local(s.b),
+            ..*s
+        })
+        .collect()
 }
 
 /// The cloud normalised (§4.1): its PCA, the body frame, the points in that frame and
@@ -533,15 +542,7 @@ fn cut_seams(
     if seams.is_empty() {
         return (solid, Vec::new());
     }
-    let local: Vec<Seam> = seams
-        .iter()
-        .map(|s| Seam {
-            a: frame.to_local(s.a),
-            b: frame.to_local(s.b),
-            ..*s
-        })
-        .collect();
-    let cells = seams::seam_cells(grid, &local);
+    let cells = seams::seam_cells(grid, &seams_to_local(frame, seams));
     match cut_cells(grid, &solid, &cells) {
         Some(cut) => (cut, seams.to_vec()),
         None => (solid, Vec::new()),

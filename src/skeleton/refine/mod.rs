@@ -39,7 +39,7 @@ pub use centralise::{centre_across, section_cells, section_centre};
 pub use connection::connection_point;
 pub use head::{settle_neck, NECK_SPINE_DEPTH};
 pub use regularise::{pull_inside, pull_inside_where};
-pub use tips::{chain_tip, farthest_ahead};
+pub use tips::{chain_tip, end_and_direction, farthest_ahead};
 
 use crate::skeleton::graph::{Chain, CurveSkeleton, Part, RegionChain, SkeletonNode, Topology};
 use crate::skeleton::regions::Region;

@@ -102,21 +102,23 @@ pub fn chain_tip(
         .map(|&i| nodes[i].position)
         .chain(chain.beyond.iter().copied())
         .collect();
-    let Some(&end) = pts.last() else {
+    let Some((end, dir)) = end_and_direction(&pts, chain.part) else {
         return Vec3::ZERO;
     };
-    // The head's direction is its whole axis (neck to crown): its last layers
-    // curve over the skull. A limb's is its last few points.
-    let back = if chain.part == Part::Head {
-        pts.len()
-    } else {
-        4
-    };
+    let far = farthest_ahead(grid, depth, end, dir, tip_reach);
+    far + (far - end).normalize_or_zero() * grid.size * 0.5
+}
+
+/// A chain's course `pts` (nodes, then points beyond): its last point and the unit
+/// direction it ends in, the way its tip grows. The head's direction is its whole axis
+/// (neck to crown): its last layers curve over the skull. A limb's is its last few
+/// points. None for an empty course.
+pub fn end_and_direction(pts: &[Vec3], part: Part) -> Option<(Vec3, Vec3)> {
+    let &end = pts.last()?;
+    let back = if part == Part::Head { pts.len() } else { 4 };
     let before = pts
         .get(pts.len().saturating_sub(back))
         .copied()
         .unwrap_or(end);
-    let dir = (end - before).normalize_or_zero();
-    let far = farthest_ahead(grid, depth, end, dir, tip_reach);
-    far + (far - end).normalize_or_zero() * grid.size * 0.5
+    Some((end, (end - before).normalize_or_zero()))
 }
