@@ -64,6 +64,9 @@ pub struct Stages {
     pub extent: f32,
     pub grid: Grid,
     pub solid: Vec<bool>,
+    /// The cells that hold points (specks dropped): what the body's outside is seen
+    /// against ([`voxel::open_directions`]). Empty when a mode does not keep it.
+    pub surface: Vec<bool>,
     /// Depth of each cell of the full body (cells to the outside).
     pub depth: Vec<f32>,
     pub layers: Layers,
@@ -159,7 +162,7 @@ pub(crate) fn decompose_peeled(
     laps.lap("normalize (PCA, frame)");
     let Voxels {
         grid,
-        body: SolidBody { seams, .. },
+        body: SolidBody { seams, surface, .. },
         depth,
     } = voxelise(&local, (lo, hi, extent), &frame, seams, params, &mut laps)?;
     let thickness = slice::layer_thickness(extent, params.layers).max(grid.size * 1.8);
@@ -184,6 +187,7 @@ pub(crate) fn decompose_peeled(
         extent,
         grid,
         solid,
+        surface,
         depth,
         layers,
         regions,
@@ -652,7 +656,13 @@ pub(crate) fn skeletonize_named(
         smoothing: 2,
         tip_reach: 0.15 * extent,
     };
-    let mut local_sk = refine::build_skeleton(regions, &topo, grid, solid, &stages.depth, &rp);
+    let voxels = refine::Voxels {
+        grid,
+        solid,
+        depth: &stages.depth,
+        surface: &stages.surface,
+    };
+    let mut local_sk = refine::build_skeleton(regions, &topo, &voxels, &rp);
     hand_tips_across_seams(&mut local_sk, &stages, rp.tip_reach);
     laps.lap("connect and refine");
 

@@ -345,6 +345,30 @@ pub fn dijkstra(grid: &Grid, set: &[bool], sources: &[usize]) -> (Vec<f32>, Vec<
     (dist, pred)
 }
 
+/// How many of the 26 directions from cell `c` see out of the body: a ray stepping cell
+/// by cell leaves the grid without meeting a `surface` cell. A cell deep in a closed
+/// body sees out of none (a scan's holes open a few); a cell in the gap between an arm
+/// and the torso, which the solid fill may close, sees out of many. A surface cell
+/// sees out of none: it is on the body.
+pub fn open_directions(grid: &Grid, surface: &[bool], c: IVec3) -> u32 {
+    if surface.len() != grid.len() || !grid.contains(c) || surface[grid.index(c)] {
+        return 0;
+    }
+    neighbours26()
+        .iter()
+        .filter(|(d, _)| {
+            let mut m = c + *d;
+            while grid.contains(m) {
+                if surface[grid.index(m)] {
+                    return false;
+                }
+                m += *d;
+            }
+            true
+        })
+        .count() as u32
+}
+
 /// Depth of every solid cell: its distance (in cells) to the nearest cell outside,
 /// by a two-pass chamfer transform over the 26-neighbourhood (linear time).
 pub fn depth(grid: &Grid, solid: &[bool]) -> Vec<f32> {
@@ -395,6 +419,21 @@ mod tests {
                 Vec3::new(rr * phi.cos(), y, rr * phi.sin()) * r
             })
             .collect()
+    }
+
+    #[test]
+    fn open_directions_inside_a_shell_and_beside_it() {
+        let grid = Grid::covering(Vec3::splat(-1.0), Vec3::splat(1.0), 0.05);
+        let surface = occupancy(&grid, &sphere_shell(0.6, 4000));
+        let centre = grid.cell_of(Vec3::ZERO).unwrap();
+        assert_eq!(open_directions(&grid, &surface, centre), 0);
+        // Beside the sphere, only the directions towards it are blocked.
+        let beside = grid.cell_of(Vec3::new(0.85, 0.0, 0.0)).unwrap();
+        let open = open_directions(&grid, &surface, beside);
+        assert!((17..26).contains(&open), "{open}");
+        let on = grid.cell_of(Vec3::new(0.6, 0.0, 0.0)).unwrap();
+        assert!(surface[grid.index(on)]);
+        assert_eq!(open_directions(&grid, &surface, on), 0);
     }
 
     #[test]

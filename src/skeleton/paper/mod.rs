@@ -250,6 +250,7 @@ pub fn extract(points: &[Vec3], params: &SkeletonParams) -> Result<SkeletonResul
         region_of: vec![u32::MAX; solid.len()],
         grid,
         solid,
+        surface: Vec::new(),
         depth,
         layers,
         regions: Vec::new(),

@@ -74,6 +74,11 @@ impl Junctions {
         }
     }
 
+    /// The torso nodes an arm may start from: from the pelvis to the neck (either order).
+    pub(super) fn torso_range(&self) -> (usize, usize) {
+        (self.pelvis_end, self.neck_end)
+    }
+
     /// The torso's chain: its nodes from the pelvis to the neck.
     pub(super) fn torso_chain(&self) -> Vec<usize> {
         let lo = self.pelvis_end.min(self.neck_end);

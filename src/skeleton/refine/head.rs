@@ -328,6 +328,7 @@ mod tests {
             grid: &grid,
             solid: &solid,
             depth: &depth,
+            surface: &[],
         };
         // From the skull's centre the candidates curl back over the dome.
         let mut line = vec![

@@ -20,13 +20,16 @@
 //! 5. `connection`: each branch's connection point on the torso line (eqs. 3–7),
 //!    close ones merged (bifurcation merging, Fig. 16).
 //! 6. `centralise`: each branch joined by its joining line's interpolation points, its
-//!    candidates centred across it and smoothed; `tips`: a limb's thin end set beyond
-//!    its chain, and each chain's tip on the surface.
+//!    candidates centred across it and smoothed (`bridge`: an arm's connection point
+//!    moved within the torso line's upper half when its joining line would leave the
+//!    body); `tips`: a limb's thin end set beyond its chain, and each chain's tip on
+//!    the surface.
 //! 7. `regularise`: points outside the body pulled inside (§4.3), detours and copies
 //!    dropped.
 //!
 //! Once the front is known, [`settle_neck`] moves the neck line back to the spine.
 
+mod bridge;
 mod candidates;
 mod centralise;
 mod connection;
@@ -67,6 +70,16 @@ pub struct RefineParams {
     pub tip_reach: f32,
 }
 
+/// The voxel body the skeleton is built in.
+pub struct Voxels<'a> {
+    pub grid: &'a Grid,
+    pub solid: &'a [bool],
+    /// Depth of each cell (cells to the outside).
+    pub depth: &'a [f32],
+    /// The cells that hold points (may be empty: then no bridge is checked).
+    pub surface: &'a [bool],
+}
+
 /// What the steps read: the regions and the voxel body.
 struct Body<'a> {
     regions: &'a [Region],
@@ -74,22 +87,23 @@ struct Body<'a> {
     solid: &'a [bool],
     /// Depth of each cell (cells to the outside).
     depth: &'a [f32],
+    surface: &'a [bool],
 }
 
 /// Builds the optimised curve skeleton from the named region chains.
 pub fn build_skeleton(
     regions: &[Region],
     topo: &Topology,
-    grid: &Grid,
-    solid: &[bool],
-    depth: &[f32],
+    voxels: &Voxels,
     params: &RefineParams,
 ) -> CurveSkeleton {
+    let (grid, solid) = (voxels.grid, voxels.solid);
     let body = Body {
         regions,
         grid,
         solid,
-        depth,
+        depth: voxels.depth,
+        surface: voxels.surface,
     };
     let chains: [&RegionChain; 5] = [
         &topo.head,
@@ -119,13 +133,14 @@ pub fn build_skeleton(
     let straight_head = head::straighten_head(&mut branches[0], skull);
 
     let junctions = connection::junctions(&branches, &torso, params);
+    let owners = regularise::Owners::new(&body, &chains);
     let (joined, skull_node) = join_branches(
         &body,
+        &owners,
         params,
         &mut nodes,
         &branches,
-        &torso,
-        &junctions,
+        (&torso, &junctions),
         straight_head,
     );
     let mut sk = assemble(
@@ -136,7 +151,7 @@ pub fn build_skeleton(
         junctions.torso_chain(),
         skull_node,
     );
-    regularise::regularise(&mut sk, &body, &chains);
+    regularise::regularise(&mut sk, &body, &owners);
     sk.rebuild_edges();
     sk
 }
@@ -148,25 +163,37 @@ pub fn build_skeleton(
 /// is straight.
 fn join_branches(
     body: &Body,
+    owners: &regularise::Owners,
     params: &RefineParams,
     nodes: &mut Vec<SkeletonNode>,
     branches: &[Candidates],
-    torso: &[Vec3],
-    junctions: &Junctions,
+    (torso, junctions): (&[Vec3], &Junctions),
     straight_head: bool,
 ) -> (Vec<Chain>, Option<usize>) {
     let mut chains: Vec<Chain> = Vec::new();
     let mut skull_node = None;
     for (k, b) in branches.iter().enumerate() {
-        let start = junctions.start(k);
-        let mut chain = vec![start];
         let straight = k == 0 && straight_head;
         // Interpolation points between the main connection point and the branch's
-        // connection point, each moved to its cross-section's centre (Table 2).
+        // connection point, each moved to its cross-section's centre (Table 2); an
+        // arm's moved along the torso line when its line would leave the body.
         let arm = (1..=2).contains(&k);
-        if let Some((line, radius)) =
-            centralise::joining_line(body, params, torso[start], b, arm, straight)
-        {
+        let join = if arm {
+            let ends = (junctions.torso_range(), junctions.start(k));
+            bridge::arm_join(body, params, (owners, k as u8 + 1), torso, ends, b)
+        } else {
+            let start = junctions.start(k);
+            centralise::joining_line(body, params, torso[start], b, arm, straight).map(
+                |(line, radius)| bridge::Join {
+                    start,
+                    line,
+                    radius,
+                },
+            )
+        };
+        let start = join.as_ref().map_or(junctions.start(k), |j| j.start);
+        let mut chain = vec![start];
+        if let Some(bridge::Join { line, radius, .. }) = join {
             for position in line {
                 chain.push(nodes.len());
                 nodes.push(SkeletonNode {

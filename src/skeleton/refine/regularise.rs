@@ -49,24 +49,46 @@ pub fn pull_inside_where(
     best.map(|b| b.1).unwrap_or(p)
 }
 
+/// Which branch's regions each cell belongs to: 0 none, k + 1 for branch k (head,
+/// arms, legs, in the order of the skeleton's branches).
+pub(super) struct Owners(Vec<u8>);
+
+impl Owners {
+    pub(super) fn new(body: &Body, chains: &[&RegionChain; 5]) -> Owners {
+        let mut owner = vec![0u8; body.grid.len()];
+        for (k, b) in chains.iter().enumerate() {
+            for &r in &b.regions {
+                for &c in &body.regions[r].cells {
+                    owner[c as usize] = k as u8 + 1;
+                }
+            }
+        }
+        Owners(owner)
+    }
+
+    /// Where regularisation puts a point of branch `branch` (0: the torso) with node
+    /// radius `radius`: into its own branch's regions (or cells of none), not into
+    /// another's — a raised arm pressed against the head is not pulled into it.
+    pub(super) fn pull(&self, body: &Body, p: Vec3, radius: f32, branch: u8) -> Vec3 {
+        let grid = body.grid;
+        pull_inside_where(
+            grid,
+            body.depth,
+            p,
+            (radius * 3.0).max(grid.size * 4.0),
+            |c| branch == 0 || self.0[c] == 0 || self.0[c] == branch,
+        )
+    }
+}
+
 /// Pulls the skeleton's points inside the body, then drops the detours and copies
 /// this leaves in the limbs' chains. `chains` are the branches' region chains (head, arms,
 /// legs), in the order of the skeleton's branches.
-pub(super) fn regularise(sk: &mut CurveSkeleton, body: &Body, chains: &[&RegionChain; 5]) {
-    let (regions, grid, depth) = (body.regions, body.grid, body.depth);
+pub(super) fn regularise(sk: &mut CurveSkeleton, body: &Body, owner: &Owners) {
+    let (grid, depth) = (body.grid, body.depth);
     // Skeleton point regularisation (§4.3): a point outside the body — between the
     // thighs at the crotch, across a shoulder, at a fingertip — moves to the nearest
     // place safely inside instead of being dropped, so the chains stay whole.
-    // A branch's node is pulled into its own branch's regions (or cells of none), not
-    // into another's: a raised arm pressed against the head is not pulled into it.
-    let mut owner = vec![0u8; grid.len()];
-    for (k, b) in chains.iter().enumerate() {
-        for &r in &b.regions {
-            for &c in &regions[r].cells {
-                owner[c as usize] = k as u8 + 1;
-            }
-        }
-    }
     let mut branch_of = vec![0u8; sk.nodes.len()];
     for (k, c) in [&sk.head, &sk.arms[0], &sk.arms[1], &sk.legs[0], &sk.legs[1]]
         .into_iter()
@@ -90,13 +112,7 @@ pub(super) fn regularise(sk: &mut CurveSkeleton, body: &Body, chains: &[&RegionC
         if inside && rigid.contains(&i) {
             continue;
         }
-        n.position = pull_inside_where(
-            grid,
-            depth,
-            n.position,
-            (n.radius * 3.0).max(grid.size * 4.0),
-            |c| b == 0 || owner[c] == 0 || owner[c] == b,
-        );
+        n.position = owner.pull(body, n.position, n.radius, b);
     }
     // A limb's points pulled inside can double back (two of them pulled to the same
     // cell, one between them left out): such detours are dropped from the chain, and
