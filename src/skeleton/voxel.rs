@@ -354,12 +354,23 @@ pub fn open_directions(grid: &Grid, surface: &[bool], c: IVec3) -> u32 {
     if surface.len() != grid.len() || !grid.contains(c) || surface[grid.index(c)] {
         return 0;
     }
+    let blocked = |m: IVec3| grid.contains(m) && surface[grid.index(m)];
     neighbours26()
         .iter()
         .filter(|(d, _)| {
-            let mut m = c + *d;
-            while grid.contains(m) {
-                if surface[grid.index(m)] {
+            // A diagonal step passes the corner between cells: it is blocked when any of
+            // the cells it cuts across is surface, or a one-cell-thick shell would leak.
+            let parts = [
+                IVec3::new(d.x, 0, 0),
+                IVec3::new(0, d.y, 0),
+                IVec3::new(0, 0, d.z),
+                IVec3::new(d.x, d.y, 0),
+                IVec3::new(d.x, 0, d.z),
+                IVec3::new(0, d.y, d.z),
+            ];
+            let mut m = c;
+            while grid.contains(m + *d) {
+                if blocked(m + *d) || parts.iter().any(|&p| p != IVec3::ZERO && blocked(m + p)) {
                     return false;
                 }
                 m += *d;
@@ -424,7 +435,7 @@ mod tests {
     #[test]
     fn open_directions_inside_a_shell_and_beside_it() {
         let grid = Grid::covering(Vec3::splat(-1.0), Vec3::splat(1.0), 0.05);
-        let surface = occupancy(&grid, &sphere_shell(0.6, 4000));
+        let surface = occupancy(&grid, &sphere_shell(0.6, 40_000));
         let centre = grid.cell_of(Vec3::ZERO).unwrap();
         assert_eq!(open_directions(&grid, &surface, centre), 0);
         // Beside the sphere, only the directions towards it are blocked.

@@ -19,7 +19,8 @@ use glam::Vec3;
 /// A point that sees out of the body in at least this many of the 26 directions is
 /// outside it. A point in a closed body sees out of none, and a scan's holes (a sole,
 /// an armpit the scanner missed) open a few; a point beside the body sees out of 17 or
-/// more, one in a gap between an arm and the torso out of 6 or more.
+/// more. At 4, more lines were moved, and moving an arm's root moved its elbow too
+/// (`female_arms_down` cloud 3.6 → 6.9 %, `big_man_arms_forward` scan 4.2 → 7.1 %).
 const OPEN: u32 = 7;
 
 /// How far a polyline strays from the body's inside, sampled every half cell.
