@@ -171,14 +171,7 @@ mod tests {
     #[test]
     fn a_line_across_the_filled_gap_strays_and_one_over_the_bar_does_not() {
         let (grid, solid, surface, depth) = arch();
-        let regions = Vec::new();
-        let body = Body {
-            regions: &regions,
-            grid: &grid,
-            solid: &solid,
-            depth: &depth,
-            surface: &surface,
-        };
+        let body = Body::bare(&grid, &solid, &depth, &surface);
         let (a, b) = (Vec3::new(-0.25, 0.4, 0.0), Vec3::new(0.25, 0.4, 0.0));
         // The solid calls the gap inside; seen against the surface it is not.
         assert!(super::super::inside(

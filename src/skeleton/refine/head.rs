@@ -322,14 +322,7 @@ mod tests {
     #[test]
     fn the_head_line_goes_on_straight_past_the_skull() {
         let (_, grid, solid, depth) = neck_and_skull();
-        let regions = Vec::new();
-        let body = Body {
-            regions: &regions,
-            grid: &grid,
-            solid: &solid,
-            depth: &depth,
-            surface: &[],
-        };
+        let body = Body::bare(&grid, &solid, &depth, &[]);
         // From the skull's centre the candidates curl back over the dome.
         let mut line = vec![
             Vec3::new(0.0, 0.9, 0.0),

@@ -90,6 +90,20 @@ struct Body<'a> {
     surface: &'a [bool],
 }
 
+#[cfg(test)]
+impl<'a> Body<'a> {
+    /// A body without regions, for the steps' unit tests.
+    fn bare(grid: &'a Grid, solid: &'a [bool], depth: &'a [f32], surface: &'a [bool]) -> Self {
+        Body {
+            regions: &[],
+            grid,
+            solid,
+            depth,
+            surface,
+        }
+    }
+}
+
 /// Builds the optimised curve skeleton from the named region chains.
 pub fn build_skeleton(
     regions: &[Region],
