@@ -4,10 +4,10 @@
 //! torso, so a joining line across that gap looks inside the solid; seen against the
 //! surface cells, its points see out of the body in many directions
 //! ([`voxel::open_directions`]). When the connection rule's joining line leaves the
-//! body, the connection point moves along the torso line (and the line may go
-//! straight rather than along the arm's axis) to the nearest one whose line stays in.
-//! In: the torso line, the branch's candidates, the voxel body; out: the connection
-//! point and its joining line.
+//! body, the connection point moves within the torso line's upper half (and the line
+//! may go straight rather than along the arm's axis) to the node whose line strays
+//! least, each node moved counting against it. In: the torso line, the branch's
+//! candidates, the voxel body; out: the connection point and its joining line.
 
 use super::candidates::Candidates;
 use super::centralise::joining_line;
@@ -81,6 +81,15 @@ pub(super) fn arm_join(
     branch: &Candidates,
 ) -> Option<Join> {
     let &q = branch.points.first()?;
+    if body.surface.is_empty() {
+        // Nothing to judge the line against (a mode that keeps no surface cells).
+        let (line, radius) = joining_line(body, params, torso[start], branch, true, false)?;
+        return Some(Join {
+            start,
+            line,
+            radius,
+        });
+    }
     let make = |s: usize, along_axis: bool| {
         joining_line(body, params, torso[s], branch, along_axis, false).map(|(line, radius)| {
             // Judged where regularisation will leave the points: pulled into the solid.
@@ -103,7 +112,7 @@ pub(super) fn arm_join(
     // Only a line that leaves the body is replaced; one that merely runs along the
     // solid's outer layer (a slim shoulder) stays the connection rule's: moving the
     // arm's root for that moved elbows more than it gained (`big_man_arms_forward`).
-    if out.outside == 0 || body.surface.is_empty() {
+    if out.outside == 0 {
         return Some(first);
     }
     // An arm joins the upper half of the torso line: below it lie the belly and the

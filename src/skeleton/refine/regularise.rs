@@ -81,9 +81,9 @@ impl Owners {
     }
 }
 
-/// Pulls the skeleton's points inside the body, then drops the detours and copies
-/// this leaves in the limbs' chains. `chains` are the branches' region chains (head, arms,
-/// legs), in the order of the skeleton's branches.
+/// Pulls the skeleton's points inside the body, each into its own branch's cells
+/// (`owner`, [`Owners::pull`]), then drops the detours and copies this leaves in the
+/// limbs' chains.
 pub(super) fn regularise(sk: &mut CurveSkeleton, body: &Body, owner: &Owners) {
     let (grid, depth) = (body.grid, body.depth);
     // Skeleton point regularisation (§4.3): a point outside the body — between the
