@@ -93,6 +93,8 @@ pub fn skeleton_of(
     let pts = slicing_points_within(g, params.max_points);
     let r = skeleton::extract_parted(&pts, &|| surface_seams(g, &pts), params, &mut |_| true)
         .map_err(|e| Error::bad_input(path, refusal(pts.len(), e.0)))?;
+    let mut r = r;
+    skeleton::keep_inside(&mut r, &pts);
     Ok((pts, r))
 }
 
@@ -428,8 +430,12 @@ pub fn rig_of(path: &Path, geometry: &Geometry, opts: &RigOptions) -> Result<Rig
     }
     // The accepted skeleton's own stages are timed inside it; the rest of the extraction
     // is the readings tried before it (and their rigs, timed apart).
+    let inside: f64 = sk.stages.timings.iter().map(|(_, v)| v).sum();
+    // The rig was read from the chains as they were; the skeleton written with it keeps
+    // inside the surface (its own stage, after the extraction).
+    let mut sk = sk;
+    skeleton::keep_inside(&mut sk, &pts);
     let stages = &sk.stages.timings;
-    let inside: f64 = stages.iter().map(|(_, v)| v).sum();
     let rig_seconds: f64 = rigs.iter().map(|(_, v)| v).sum();
     let mut timings = vec![
         ("sample the surface".to_string(), sampled),

@@ -665,7 +665,6 @@ pub(crate) fn skeletonize_named(
     let mut local_sk = refine::build_skeleton(regions, &topo, &voxels, &rp);
     hand_tips_across_seams(&mut local_sk, &stages, rp.tip_reach);
     laps.lap("connect and refine");
-
     // Up: from the feet to the head. Front: the feet point forward.
     let last = |c: &graph::Chain| {
         local_sk
@@ -715,20 +714,7 @@ pub(crate) fn into_result(stages: Stages, local_sk: CurveSkeleton, f: Facing) ->
     } = f;
     let frame = stages.frame;
     let (unit, to_metres) = normalize::guess_unit(height);
-    let mut skeleton = local_sk.clone();
-    for n in &mut skeleton.nodes {
-        n.position = frame.to_input(n.position);
-    }
-    for t in &mut skeleton.tips {
-        *t = frame.to_input(*t);
-    }
-    let [a0, a1] = &mut skeleton.arms;
-    let [l0, l1] = &mut skeleton.legs;
-    for c in [&mut skeleton.head, a0, a1, l0, l1] {
-        for q in &mut c.beyond {
-            *q = frame.to_input(*q);
-        }
-    }
+    let skeleton = in_input_frame(&frame, &local_sk);
     SkeletonResult {
         up: frame.dir_to_input(up_l).normalize(),
         front: frame.dir_to_input(front_l).normalize(),
@@ -742,6 +728,50 @@ pub(crate) fn into_result(stages: Stages, local_sk: CurveSkeleton, f: Facing) ->
         reading: Reading::default(),
         paper: None,
     }
+}
+
+/// The body-frame skeleton `local` in the input's frame.
+fn in_input_frame(frame: &BodyFrame, local: &CurveSkeleton) -> CurveSkeleton {
+    let mut skeleton = local.clone();
+    for n in &mut skeleton.nodes {
+        n.position = frame.to_input(n.position);
+    }
+    for t in &mut skeleton.tips {
+        *t = frame.to_input(*t);
+    }
+    let [a0, a1] = &mut skeleton.arms;
+    let [l0, l1] = &mut skeleton.legs;
+    for c in [&mut skeleton.head, a0, a1, l0, l1] {
+        for q in &mut c.beyond {
+            *q = frame.to_input(*q);
+        }
+    }
+    skeleton
+}
+
+/// Keeps the skeleton's edges inside the surface of `points` (the slicing points, input
+/// frame) to a fraction of a cell ([`refine::keep_clear`]), once the rig has been read
+/// from it: a detour around a hollow the solid's fill closed is the skeleton's course,
+/// not a bend of the limb, so the rig reads the chains without it. Does nothing in the
+/// paper's mode (no surface cells kept).
+pub fn keep_inside(r: &mut SkeletonResult, points: &[Vec3]) {
+    let stages = &r.stages;
+    if stages.surface.is_empty() {
+        return;
+    }
+    let clock = std::time::Instant::now();
+    let frame = stages.frame;
+    let local: Vec<Vec3> = points.iter().map(|p| frame.to_local(*p)).collect();
+    let cells = refine::PointCells::new(&stages.grid, &local);
+    let surface = refine::Surface {
+        cells: &cells,
+        solid: &stages.solid,
+    };
+    refine::keep_clear(&mut r.local, &surface);
+    r.skeleton = in_input_frame(&frame, &r.local);
+    r.stages
+        .timings
+        .push(("skeleton kept inside", clock.elapsed().as_secs_f64()));
 }
 
 #[cfg(test)]

@@ -63,7 +63,7 @@ pub mod paper;
 mod decompose;
 
 pub use decompose::{
-    cut_contacts, cut_grooves, decompose, reslice, skeletonize, SkeletonError, SkeletonParams,
-    SkeletonResult, Stages,
+    cut_contacts, cut_grooves, decompose, keep_inside, reslice, skeletonize, SkeletonError,
+    SkeletonParams, SkeletonResult, Stages,
 };
 pub use readings::{extract, extract_accepted, extract_parted, Reading};

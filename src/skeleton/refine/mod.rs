@@ -26,12 +26,16 @@
 //!    the surface.
 //! 7. `regularise`: points outside the body pulled inside (§4.3), detours and copies
 //!    dropped.
+//! 8. `clearance` (called once the skeleton is built, with the points): an edge that
+//!    passes within a cell of the surface bends through a node where the body is
+//!    thickest across it.
 //!
 //! Once the front is known, [`settle_neck`] moves the neck line back to the spine.
 
 mod bridge;
 mod candidates;
 mod centralise;
+mod clearance;
 mod connection;
 mod head;
 mod regularise;
@@ -39,6 +43,7 @@ mod tips;
 
 pub use candidates::{inside, remove_outside};
 pub use centralise::{centre_across, section_cells, section_centre};
+pub use clearance::{keep_clear, PointCells, Surface};
 pub use connection::connection_point;
 pub use head::{settle_neck, NECK_SPINE_DEPTH};
 pub use regularise::{pull_inside, pull_inside_where};
