@@ -401,10 +401,14 @@ pub fn rig_one(input: &Path, output: &Path, opts: &BatchOptions) -> Record {
     let work = || -> Result<()> {
         check_output(input, output, opts.force)?;
         let t = Instant::now();
-        let out = pipeline::rig_file(input, opts.rig)?;
+        let mut out = pipeline::rig_file(input, opts.rig)?;
         let rig_seconds = t.elapsed().as_secs_f64();
         let mut extra = Vec::new();
         if let Some(dir) = opts.debug_dir {
+            extra.push((
+                "skeleton kept inside",
+                pipeline::keep_skeleton_inside(&mut out),
+            ));
             let t = Instant::now();
             let stem = input.file_stem().unwrap_or_else(|| "scan".as_ref());
             let dir = dir.join(stem);

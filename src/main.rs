@@ -220,9 +220,14 @@ impl<'a> RigJob<'a> {
 
     /// Writes the debug pictures, the output and the skeleton JSON; returns their wall
     /// times, and a warning about the output when there is one.
-    fn write(&self, pb: &ProgressBar, out: &RigOutput) -> Result<(Timings, Option<String>)> {
+    fn write(&self, pb: &ProgressBar, out: &mut RigOutput) -> Result<(Timings, Option<String>)> {
         let (opts, force) = (&self.opts, self.common.force);
         let mut extra = Vec::new();
+        if self.common.debug_dir.is_some() || self.skeleton_json.is_some() {
+            let seconds = pipeline::keep_skeleton_inside(out);
+            extra.push(("skeleton kept inside", seconds));
+        }
+        let out = &*out;
         if let Some(dir) = &self.common.debug_dir {
             pb.set_message(format!("debug pictures into {}", dir.display()));
             let t = Instant::now();
@@ -302,7 +307,7 @@ fn rig_cmd(ui: &Ui, files: RigFiles, rig: &RigArgs, common: &Common) -> Result<(
     let t = Instant::now();
     let out = pipeline::rig_file(input, &job.opts);
     let rig_seconds = t.elapsed().as_secs_f64();
-    let out = out.map_err(|e| {
+    let mut out = out.map_err(|e| {
         pb.finish_and_clear();
         debug_after_failure(common, input, None, e)
     })?;
@@ -312,7 +317,7 @@ fn rig_cmd(ui: &Ui, files: RigFiles, rig: &RigArgs, common: &Common) -> Result<(
     let unit = (job.format == FormatArg::Glb)
         .then(|| checks::frame_unit(&out, &job.opts))
         .flatten();
-    let extra = job.write(&pb, &out);
+    let extra = job.write(&pb, &mut out);
     pb.finish_and_clear();
     let (extra, rest) = extra?;
     for w in out

@@ -195,6 +195,15 @@ pub enum SurfaceMode {
     Points,
 }
 
+/// Keeps the skeleton of `out` inside its surface ([`skeleton::keep_inside`]) before it
+/// is written (skeleton JSON, debug pictures): the rig was read from the chains as they
+/// were, and a rig written alone needs none of it. Returns the seconds it took.
+pub fn keep_skeleton_inside(out: &mut RigOutput) -> f64 {
+    let t = Instant::now();
+    skeleton::keep_inside(&mut out.skeleton, &out.slicing_points);
+    t.elapsed().as_secs_f64()
+}
+
 pub struct RigOutput {
     pub geometry: Geometry,
     /// The scan's colours, UVs and materials, kept for the glb.
@@ -430,12 +439,8 @@ pub fn rig_of(path: &Path, geometry: &Geometry, opts: &RigOptions) -> Result<Rig
     }
     // The accepted skeleton's own stages are timed inside it; the rest of the extraction
     // is the readings tried before it (and their rigs, timed apart).
-    let inside: f64 = sk.stages.timings.iter().map(|(_, v)| v).sum();
-    // The rig was read from the chains as they were; the skeleton written with it keeps
-    // inside the surface (its own stage, after the extraction).
-    let mut sk = sk;
-    skeleton::keep_inside(&mut sk, &pts);
     let stages = &sk.stages.timings;
+    let inside: f64 = stages.iter().map(|(_, v)| v).sum();
     let rig_seconds: f64 = rigs.iter().map(|(_, v)| v).sum();
     let mut timings = vec![
         ("sample the surface".to_string(), sampled),

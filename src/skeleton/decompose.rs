@@ -759,7 +759,6 @@ pub fn keep_inside(r: &mut SkeletonResult, points: &[Vec3]) {
     if stages.surface.is_empty() {
         return;
     }
-    let clock = std::time::Instant::now();
     let frame = stages.frame;
     let local: Vec<Vec3> = points.iter().map(|p| frame.to_local(*p)).collect();
     let cells = refine::PointCells::new(&stages.grid, &local);
@@ -769,9 +768,6 @@ pub fn keep_inside(r: &mut SkeletonResult, points: &[Vec3]) {
     };
     refine::keep_clear(&mut r.local, &surface);
     r.skeleton = in_input_frame(&frame, &r.local);
-    r.stages
-        .timings
-        .push(("skeleton kept inside", clock.elapsed().as_secs_f64()));
 }
 
 #[cfg(test)]

@@ -25,28 +25,53 @@ pub struct PointCells<'a> {
     points: &'a [Vec3],
     start: Vec<u32>,
     ids: Vec<u32>,
-    /// Per cell, its Chebyshev distance (in cells, at most 255) to a cell with points.
+    /// Per cell, its Chebyshev distance (in cells, at most [`RING_MAX`]) to a cell with
+    /// points.
     ring: Vec<u8>,
 }
 
+/// Rings are counted up to this many cells (farther cells hold this value).
+const RING_MAX: u8 = 3;
+
 /// Every cell's Chebyshev distance to the nearest cell holding points (`start` as in
-/// [`PointCells`]), by a breadth-first walk over the 26 neighbours.
+/// [`PointCells`]), up to [`RING_MAX`]: the cells within k are those within k - 1,
+/// grown by one cell along each axis in turn (a cube's growth is separable).
 fn rings(grid: &Grid, start: &[u32]) -> Vec<u8> {
-    let mut ring = vec![u8::MAX; grid.len()];
-    let mut queue = std::collections::VecDeque::new();
-    for i in 0..grid.len() {
-        if start[i + 1] > start[i] {
-            ring[i] = 0;
-            queue.push_back(i);
+    let n = grid.len();
+    let mut ring: Vec<u8> = (0..n)
+        .map(|i| if start[i + 1] > start[i] { 0 } else { RING_MAX })
+        .collect();
+    let d = [
+        grid.dims.x as usize,
+        grid.dims.y as usize,
+        grid.dims.z as usize,
+    ];
+    let strides = [1, d[0], d[0] * d[1]];
+    let mut within: Vec<bool> = ring.iter().map(|&r| r == 0).collect();
+    let mut next = within.clone();
+    for k in 1..RING_MAX {
+        for axis in 0..3 {
+            let stride = strides[axis];
+            next.copy_from_slice(&within);
+            let mut i = 0;
+            for z in 0..d[2] {
+                for y in 0..d[1] {
+                    for x in 0..d[0] {
+                        let pos = [x, y, z][axis];
+                        if (pos > 0 && within[i - stride])
+                            || (pos + 1 < d[axis] && within[i + stride])
+                        {
+                            next[i] = true;
+                        }
+                        i += 1;
+                    }
+                }
+            }
+            std::mem::swap(&mut within, &mut next);
         }
-    }
-    while let Some(i) = queue.pop_front() {
-        let (c, next) = (grid.cell(i), ring[i].saturating_add(1));
-        for (d, _) in neighbours26() {
-            let m = c + d;
-            if grid.contains(m) && ring[grid.index(m)] > next {
-                ring[grid.index(m)] = next;
-                queue.push_back(grid.index(m));
+        for (r, &w) in ring.iter_mut().zip(&within) {
+            if w && *r == RING_MAX {
+                *r = k;
             }
         }
     }
@@ -93,34 +118,41 @@ impl<'a> PointCells<'a> {
         })
     }
 
-    /// Calls `f` with each point within `reach` of `q` (and some a little farther).
-    fn around(&self, q: Vec3, reach: f32, mut f: impl FnMut(Vec3)) {
+    /// Distance from `q` to the nearest point, or `reach` when none is nearer. Cells are
+    /// visited in rings around `q`'s cell, nearest first, until no farther ring can
+    /// hold a nearer point.
+    pub fn clearance(&self, q: Vec3, reach: f32) -> f32 {
         let grid = self.grid;
+        if self.bound(q) >= reach {
+            return reach;
+        }
         let r = (reach / grid.size).ceil() as i32;
         let c0 = ((q - grid.origin) / grid.size).floor().as_ivec3();
-        for dz in -r..=r {
-            for dy in -r..=r {
-                for dx in -r..=r {
-                    let c = c0 + IVec3::new(dx, dy, dz);
-                    if !grid.contains(c) {
-                        continue;
-                    }
-                    let i = grid.index(c);
-                    for &k in &self.ids[self.start[i] as usize..self.start[i + 1] as usize] {
-                        f(self.points[k as usize]);
+        let mut best = reach * reach;
+        for k in 0..=r {
+            // Ring k's cells lie at least (k - 1) cells from q.
+            let near = (k - 1).max(0) as f32 * grid.size;
+            if near * near >= best {
+                break;
+            }
+            for dz in -k..=k {
+                for dy in -k..=k {
+                    for dx in -k..=k {
+                        if dx.abs().max(dy.abs()).max(dz.abs()) != k {
+                            continue;
+                        }
+                        let c = c0 + IVec3::new(dx, dy, dz);
+                        if !grid.contains(c) {
+                            continue;
+                        }
+                        let i = grid.index(c);
+                        for &p in &self.ids[self.start[i] as usize..self.start[i + 1] as usize] {
+                            best = best.min(self.points[p as usize].distance_squared(q));
+                        }
                     }
                 }
             }
         }
-    }
-
-    /// Distance from `q` to the nearest point, or `reach` when none is nearer.
-    pub fn clearance(&self, q: Vec3, reach: f32) -> f32 {
-        if self.bound(q) >= reach {
-            return reach;
-        }
-        let mut best = reach * reach;
-        self.around(q, reach, |p| best = best.min(p.distance_squared(q)));
         best.sqrt()
     }
 }
@@ -139,16 +171,26 @@ impl Surface<'_> {
     /// run of the ray within `eps` of the points; rays march by the clearance (sphere
     /// tracing on the points), so they cannot step over the skin.
     pub fn odd_rays(&self, p: Vec3, eps: f32) -> u32 {
+        self.odd_rays_until(p, eps, u32::MAX, u32::MAX)
+    }
+
+    /// [`Self::odd_rays`], stopped once `odd_enough` rays crossed oddly or
+    /// `even_enough` evenly (the count so far is returned: the verdict is known).
+    fn odd_rays_until(&self, p: Vec3, eps: f32, odd_enough: u32, even_enough: u32) -> u32 {
         let grid = self.cells.grid;
         let reach = REACH * grid.size;
-        let mut odd = 0;
+        let (mut odd, mut even) = (0, 0);
         for (d, len) in neighbours26() {
+            if odd >= odd_enough || even >= even_enough {
+                break;
+            }
             let dir = d.as_vec3() / len;
             let (mut t, mut crossings, mut on_skin) = (0.0, 0u32, false);
             for _ in 0..MAX_STEPS {
                 let x = p + dir * t;
                 if self.in_air(x) {
                     odd += crossings % 2;
+                    even += 1 - crossings % 2;
                     break;
                 }
                 let far = self.cells.bound(x);
@@ -186,7 +228,8 @@ impl Surface<'_> {
     /// cross the surface oddly.
     pub fn inside(&self, q: Vec3, margin: f32) -> bool {
         let reach = REACH * self.cells.grid.size;
-        self.cells.clearance(q, reach) >= margin && self.odd_rays(q, margin) >= INSIDE
+        self.cells.clearance(q, reach) >= margin
+            && self.odd_rays_until(q, margin, INSIDE, 27 - INSIDE) >= INSIDE
     }
 
     /// Whether `q`, within [`NEAR`] cells of the surface, lies outside it: most of its
@@ -198,7 +241,8 @@ impl Surface<'_> {
         if c >= NEAR * size || c < GRAZE * size {
             return false;
         }
-        self.odd_rays(q, (0.8 * c).min(MARGIN * size)) <= OUTSIDE
+        let eps = (0.8 * c).min(MARGIN * size);
+        self.odd_rays_until(q, eps, OUTSIDE + 1, u32::MAX) <= OUTSIDE
     }
 }
 

@@ -26,9 +26,9 @@
 //!    the surface.
 //! 7. `regularise`: points outside the body pulled inside (§4.3), detours and copies
 //!    dropped.
-//! 8. `clearance` (called once the skeleton is built, with the points): an edge that
-//!    passes within a cell of the surface bends through a node where the body is
-//!    thickest across it.
+//! 8. `clearance` (by [`crate::skeleton::keep_inside`], with the points, once the rig
+//!    has been read): a node outside the surface moves inside, an edge that leaves it
+//!    bends through a node put inside.
 //!
 //! Once the front is known, [`settle_neck`] moves the neck line back to the spine.
 
