@@ -88,6 +88,16 @@ fn main() {
         pipeline::skeleton_of(&scan_path, &scan, &params).expect("skeleton")
     });
     println!("| scan to skeleton | {:.1} ms |", t * 1e3);
+    // The clearance step alone (part of the line above; not run for a rig written alone).
+    let (t, _) = best_of(5, || {
+        let mut again = sk.clone();
+        slicerig::skeleton::keep_inside(&mut again, &pts);
+        again
+    });
+    println!(
+        "| &nbsp;&nbsp;of which: skeleton kept inside (ray parity) | {:.1} ms |",
+        t * 1e3
+    );
     let (t, rig) = best_of(20, || {
         let (up, front, h) = pipeline::body_frame(&pts, &sk, None, None);
         slicerig::rig::build_rig(&sk.skeleton, up, front, h)
