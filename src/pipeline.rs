@@ -91,9 +91,8 @@ pub fn skeleton_of(
     params: &SkeletonParams,
 ) -> Result<(Vec<Vec3>, SkeletonResult)> {
     let pts = slicing_points_within(g, params.max_points);
-    let r = skeleton::extract_parted(&pts, &|| surface_seams(g, &pts), params, &mut |_| true)
+    let mut r = skeleton::extract_parted(&pts, &|| surface_seams(g, &pts), params, &mut |_| true)
         .map_err(|e| Error::bad_input(path, refusal(pts.len(), e.0)))?;
-    let mut r = r;
     skeleton::keep_inside(&mut r, &pts);
     Ok((pts, r))
 }

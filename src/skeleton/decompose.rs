@@ -665,6 +665,7 @@ pub(crate) fn skeletonize_named(
     let mut local_sk = refine::build_skeleton(regions, &topo, &voxels, &rp);
     hand_tips_across_seams(&mut local_sk, &stages, rp.tip_reach);
     laps.lap("connect and refine");
+
     // Up: from the feet to the head. Front: the feet point forward.
     let last = |c: &graph::Chain| {
         local_sk

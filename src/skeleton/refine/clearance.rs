@@ -272,10 +272,13 @@ const LEVELS: u32 = 3;
 /// it from that sample, the nearest place inside.
 pub fn keep_clear(sk: &mut CurveSkeleton, surface: &Surface) {
     let size = surface.cells.grid.size;
+    // The offsets a node outside may move by, built once (most skeletons need none).
+    let mut moves: Option<Vec<Vec3>> = None;
     for node in &mut sk.nodes {
         if surface.outside(node.position) {
-            let offsets = nearest_first(ball(ACROSS * size, 0.5 * size, None));
-            if let Some(q) = first_inside(surface, node.position, &offsets) {
+            let offsets =
+                moves.get_or_insert_with(|| nearest_first(ball(ACROSS * size, 0.5 * size, None)));
+            if let Some(q) = first_inside(surface, node.position, offsets) {
                 node.position = q;
             }
         }
@@ -340,19 +343,14 @@ fn inside_place(pa: Vec3, pb: Vec3, surface: &Surface) -> Option<(f32, Vec3)> {
     if n < 2 {
         return None;
     }
-    let out: Vec<f32> = (1..n)
+    // The samples outside, each with its distance to the nearest point.
+    let out: Vec<(f32, f32)> = (1..n)
         .map(|k| k as f32 / n as f32)
         .filter(|&t| surface.outside(pa + along * t))
+        .map(|t| (t, surface.cells.clearance(pa + along * t, REACH * size)))
         .collect();
-    let (&first, &last) = (out.first()?, out.last()?);
-    let farthest = out
-        .iter()
-        .copied()
-        .max_by(|x, y| {
-            let c = |t: f32| surface.cells.clearance(pa + along * t, REACH * size);
-            c(*x).total_cmp(&c(*y))
-        })
-        .unwrap_or(first);
+    let (first, last) = (out.first()?.0, out.last()?.0);
+    let farthest = out.iter().max_by(|x, y| x.1.total_cmp(&y.1))?.0;
     // Across the sample farthest out, else (a wide hollow) across the first or last
     // outside, nearest the flesh at the edge's ends.
     let offsets = nearest_first(ball(ACROSS * size, 0.5 * size, Some(along / len)));
