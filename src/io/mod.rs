@@ -93,20 +93,21 @@ fn read(path: &Path, look: bool) -> Result<(Geometry, Appearance)> {
 }
 
 /// Checks what every later stage relies on: finite coordinates, at least [`MIN_POINTS`]
-/// points, and triangles that only use existing vertices. Vertex numbers in messages are
-/// 0-based, in file order.
+/// points, and triangles that only use existing vertices. Vertices and triangles are named
+/// by their place in the file as ordinals ("the 18th vertex"), which read the same whether
+/// the format counts from 0 (PLY) or from 1 (OBJ).
 pub fn validate(path: &Path, g: &Geometry) -> Result<()> {
     for (i, p) in g.positions.iter().enumerate() {
         if p.is_nan() {
             return Err(Error::bad_input(
                 path,
-                format!("vertex {i} has a NaN coordinate"),
+                format!("the {} vertex has a NaN coordinate", ordinal(i + 1)),
             ));
         }
         if !p.is_finite() {
             return Err(Error::bad_input(
                 path,
-                format!("vertex {i} has an infinite coordinate"),
+                format!("the {} vertex has an infinite coordinate", ordinal(i + 1)),
             ));
         }
     }
@@ -129,11 +130,26 @@ pub fn validate(path: &Path, g: &Geometry) -> Result<()> {
         if let Some(&i) = tri.iter().find(|&&i| i as usize >= n) {
             return Err(Error::bad_input(
                 path,
-                format!("triangle {t} uses vertex {i}, past the {n} vertices"),
+                format!(
+                    "the {} triangle uses vertex index {i} (counted from 0), past the {n} vertices",
+                    ordinal(t + 1)
+                ),
             ));
         }
     }
     Ok(())
+}
+
+/// `n` as an English ordinal: 1st, 2nd, 3rd, 4th, 11th, 12th, 13th, 21st, 112th.
+pub fn ordinal(n: usize) -> String {
+    let suffix = match (n % 10, n % 100) {
+        (_, 11..=13) => "th",
+        (1, _) => "st",
+        (2, _) => "nd",
+        (3, _) => "rd",
+        _ => "th",
+    };
+    format!("{n}{suffix}")
 }
 
 // ---------------------------------------------------------------------------------------

@@ -390,11 +390,20 @@ fn unreadable_empty_and_invalid_inputs() {
     assert!(m.contains("directory") || m.contains("cannot read"), "{m}");
     assert_err(&load_err("e.ply", ""), "empty file");
     assert_err(&load_err("e.xyz", " \n\t\n"), "empty file");
+    // Ordinals name places in the file the same for 0- and 1-based formats.
+    let named: Vec<String> = [1, 2, 3, 4, 11, 12, 13, 21, 22, 101, 111, 112, 123]
+        .iter()
+        .map(|&n| super::ordinal(n))
+        .collect();
+    assert_eq!(
+        named.join(" "),
+        "1st 2nd 3rd 4th 11th 12th 13th 21st 22nd 101st 111th 112th 123rd"
+    );
     // NaN and Inf.
     let mut pts = cloud(150);
     pts[17].y = f32::NAN;
     let m = load_err("nan.ply", ascii_ply_points(&pts));
-    assert_err(&m, "vertex 17 has a NaN coordinate");
+    assert_err(&m, "the 18th vertex has a NaN coordinate");
     let mut s = String::new();
     for (i, p) in cloud(150).iter().enumerate() {
         if i == 42 {
@@ -405,7 +414,7 @@ fn unreadable_empty_and_invalid_inputs() {
     }
     assert_err(
         &load_err("inf.xyz", s),
-        "vertex 42 has an infinite coordinate",
+        "the 43rd vertex has an infinite coordinate",
     );
     // Doubles too large for f32 become infinite.
     let mut b = Bin::new(
@@ -418,7 +427,7 @@ fn unreadable_empty_and_invalid_inputs() {
     }
     assert_err(
         &load_err("big.ply", &b.out),
-        "vertex 3 has an infinite coordinate",
+        "the 4th vertex has an infinite coordinate",
     );
     // Too few points.
     let m = load_err("ten.ply", ascii_ply_points(&cloud(10)));
@@ -439,7 +448,7 @@ fn validate_checks_triangles_and_counts() {
     let m = validate(p, &g).unwrap_err().to_string();
     assert_eq!(
         m,
-        "x.ply: triangle 1 uses vertex 100, past the 100 vertices"
+        "x.ply: the 2nd triangle uses vertex index 100 (counted from 0), past the 100 vertices"
     );
     let m = validate(p, &Geometry::default()).unwrap_err().to_string();
     assert_eq!(m, "x.ply: no points; a human scan needs at least 100");
