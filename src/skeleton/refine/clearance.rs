@@ -122,7 +122,15 @@ impl<'a> PointCells<'a> {
     /// visited in rings around `q`'s cell, nearest first, until no farther ring can
     /// hold a nearer point.
     pub fn clearance(&self, q: Vec3, reach: f32) -> f32 {
+        self.clearance_or_near(q, reach, 0.0)
+    }
+
+    /// [`Self::clearance`], except that once a point nearer than `near` is found, that
+    /// point's distance is returned (then only "nearer than `near`" is exact). A ray on
+    /// the skin needs no more, and stops at the first point its own cell holds.
+    pub fn clearance_or_near(&self, q: Vec3, reach: f32, near: f32) -> f32 {
         let grid = self.grid;
+        let enough = near * near;
         if self.bound(q) >= reach {
             return reach;
         }
@@ -148,6 +156,9 @@ impl<'a> PointCells<'a> {
                         let i = grid.index(c);
                         for &p in &self.ids[self.start[i] as usize..self.start[i + 1] as usize] {
                             best = best.min(self.points[p as usize].distance_squared(q));
+                        }
+                        if best < enough {
+                            return best.sqrt();
                         }
                     }
                 }
@@ -199,7 +210,8 @@ impl Surface<'_> {
                     t += far - eps;
                     continue;
                 }
-                let c = self.cells.clearance(x, reach);
+                // Within eps the step is fixed: how near the skin is needs no more.
+                let c = self.cells.clearance_or_near(x, reach, eps);
                 if c < eps && !on_skin {
                     crossings += 1;
                 }
@@ -228,7 +240,7 @@ impl Surface<'_> {
     /// cross the surface oddly.
     pub fn inside(&self, q: Vec3, margin: f32) -> bool {
         let reach = REACH * self.cells.grid.size;
-        self.cells.clearance(q, reach) >= margin
+        self.cells.clearance_or_near(q, reach, margin) >= margin
             && self.odd_rays_until(q, margin, INSIDE, 27 - INSIDE) >= INSIDE
     }
 
@@ -237,7 +249,7 @@ impl Surface<'_> {
     /// ray can be told from grazing it, or farther than `NEAR`.
     pub fn outside(&self, q: Vec3) -> bool {
         let size = self.cells.grid.size;
-        let c = self.cells.clearance(q, REACH * size);
+        let c = self.cells.clearance_or_near(q, REACH * size, GRAZE * size);
         if c >= NEAR * size || c < GRAZE * size {
             return false;
         }
