@@ -88,9 +88,11 @@ fn main() {
         pipeline::skeleton_of(&scan_path, &scan, &params).expect("skeleton")
     });
     println!("| scan to skeleton | {:.1} ms |", t * 1e3);
-    // The clearance step alone (part of the line above; not run for a rig written alone).
+    // The clearance step alone (part of the line above; not run for a rig written alone),
+    // on the scan's skeleton before the step: `sk` has been through it already.
+    let raw = extract(&pts, &[], &params).expect("skeleton");
     let (t, _) = best_of(5, || {
-        let mut again = sk.clone();
+        let mut again = raw.clone();
         slicerig::skeleton::keep_inside(&mut again, &pts);
         again
     });
