@@ -6,6 +6,7 @@ use crate::skeleton::contact;
 use crate::skeleton::facing::facing;
 use crate::skeleton::graph::{self, CurveSkeleton};
 use crate::skeleton::grooves;
+use crate::skeleton::limb_loop;
 use crate::skeleton::normalize::{self, BodyFrame, Pca};
 use crate::skeleton::readings::Reading;
 use crate::skeleton::refine::{self, RefineParams};
@@ -526,6 +527,32 @@ pub fn cut_contacts(stages: &Stages) -> Option<Vec<bool>> {
         any = true;
     }
     any.then_some(solid)
+}
+
+/// Limbs met from both ends ([`limb_loop`]: a hand resting on a thigh or a hip of an arm
+/// joined at the shoulder too): the solid cut where each such hand enters what it rests
+/// on, and the places of the leaves the cut takes away (the arms' meetings, which give
+/// way to hands). `None` when there is none or the cut would sever a part.
+pub fn cut_limb_loops(stages: &Stages) -> Option<(Vec<bool>, Vec<Vec3>)> {
+    let scale = limb_loop::LoopScale {
+        apart: 0.1 * stages.extent,
+        lower_by: 0.08 * stages.extent,
+        hand: 0.08 * stages.extent,
+    };
+    let loops = limb_loop::limb_loops(
+        &stages.grid,
+        &stages.regions,
+        &stages.region_of,
+        &stages.leaves,
+        scale,
+    );
+    let cells: Vec<usize> = loops.iter().flat_map(|l| l.cells.iter().copied()).collect();
+    let solid = cut_cells(&stages.grid, &stages.solid, &cells)?;
+    let opened = loops
+        .iter()
+        .map(|l| stages.regions[l.leaf].centre)
+        .collect();
+    Some((solid, opened))
 }
 
 /// Limbs pressed along the body ([`grooves`]): the solid cut along the grooves of its

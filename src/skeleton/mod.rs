@@ -16,7 +16,8 @@
 //!
 //! Beyond the paper, for limbs that touch: [`seams`] (sheets of the surface pressed
 //! together, cut from the solid before slicing), [`contact`] (contacts seen in the
-//! region tree, cut and sliced again), [`grooves`] (limbs pressed along the body, parted
+//! region tree, cut and sliced again), [`limb_loop`] (a limb met from both ends, its
+//! resting hand cut from what it rests on), [`grooves`] (limbs pressed along the body, parted
 //! along the grooves of the cross-sections), [`resting_hand`] (an arm the slices reached
 //! from its hand, turned round to start at the shoulder), [`skirt`] (legs parted only at a
 //! skirt's hem, traced up to the pelvis) and [`readings`] (the retries:
@@ -47,6 +48,7 @@ mod facing;
 pub mod seams;
 
 pub mod contact;
+pub mod limb_loop;
 
 pub mod grooves;
 
@@ -63,7 +65,7 @@ pub mod paper;
 mod decompose;
 
 pub use decompose::{
-    cut_contacts, cut_grooves, decompose, keep_inside, reslice, skeletonize, SkeletonError,
-    SkeletonParams, SkeletonResult, Stages,
+    cut_contacts, cut_grooves, cut_limb_loops, decompose, keep_inside, reslice, skeletonize,
+    SkeletonError, SkeletonParams, SkeletonResult, Stages,
 };
 pub use readings::{extract, extract_accepted, extract_parted, Reading};

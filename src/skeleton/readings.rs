@@ -6,8 +6,8 @@
 //! reading whose rig passes is taken; which one it was travels with the skeleton.
 
 use crate::skeleton::decompose::{
-    cut_contacts, cut_grooves, decompose_peeled, local_up, name_extremities, reslice,
-    skeletonize_named, SkeletonError, SkeletonParams, SkeletonResult, Stages,
+    cut_contacts, cut_grooves, cut_limb_loops, decompose_peeled, local_up, name_extremities,
+    reslice, skeletonize_named, SkeletonError, SkeletonParams, SkeletonResult, Stages,
 };
 use crate::skeleton::graph;
 use crate::skeleton::seams::Seam;
@@ -379,7 +379,7 @@ fn read_cut(
 /// again): the stages sliced after the cut, or `None` when nothing was cut or the cut
 /// lost an extremity.
 fn cut_apart(stages: Stages) -> Option<Stages> {
-    let solid = cut_contacts(&stages)?;
+    let (solid, mut opened) = next_cut(&stages)?;
     let kept: Vec<Vec3> = stages
         .leaves
         .iter()
@@ -393,18 +393,32 @@ fn cut_apart(stages: Stages) -> Option<Stages> {
         if reslice(&mut stages, s).is_err() {
             break;
         }
-        solid = cut_contacts(&stages);
+        solid = next_cut(&stages).map(|(s, more)| {
+            opened.extend(more);
+            s
+        });
     }
     // A cut separates what touched; it must not lose an extremity that was there
-    // before (a cut through an arm can leave a stub that outranks the head).
+    // before (a cut through an arm can leave a stub that outranks the head), except
+    // where two fronts met in a limb joined at both ends: that leaf gives way to a hand.
     let near = 0.06 * stages.extent;
-    let all_kept = kept.iter().all(|k| {
-        stages
-            .leaves
-            .iter()
-            .any(|&l| (stages.regions[l].centre - *k).length() <= near)
-    });
+    let all_kept = kept
+        .iter()
+        .filter(|k| !opened.iter().any(|o| o.distance(**k) <= near))
+        .all(|k| {
+            stages
+                .leaves
+                .iter()
+                .any(|&l| (stages.regions[l].centre - *k).length() <= near)
+        });
     all_kept.then_some(stages)
+}
+
+/// The next cut of [`cut_apart`]: a limb joined at both ends opened at its resting hand
+/// ([`cut_limb_loops`]), else the contacts ([`cut_contacts`]); with the places of the
+/// leaves it is meant to take away.
+fn next_cut(stages: &Stages) -> Option<(Vec<bool>, Vec<Vec3>)> {
+    cut_limb_loops(stages).or_else(|| cut_contacts(stages).map(|s| (s, Vec::new())))
 }
 
 /// Keeps the skeleton of `stages` named without the head's width rule, when no other
