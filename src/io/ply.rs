@@ -7,7 +7,7 @@
 
 mod body;
 
-use super::quote;
+use super::{ordinal, quote};
 use crate::geometry::{Appearance, Geometry};
 use body::{read_ascii, read_binary};
 
@@ -404,11 +404,15 @@ pub fn parse(bytes: &[u8]) -> Res<(Geometry, Appearance)> {
 /// Checks and converts one face index.
 fn face_index(raw: i64, face: usize, nverts: usize) -> Res<u32> {
     if raw < 0 {
-        return Err(format!("face {face} has a negative vertex index {raw}"));
+        return Err(format!(
+            "the {} face has a negative vertex index {raw}",
+            ordinal(face + 1)
+        ));
     }
     if raw as u64 >= nverts as u64 {
         return Err(format!(
-            "face {face} uses vertex index {raw}, past the {nverts} vertices"
+            "the {} face uses vertex index {raw}, past the {nverts} vertices",
+            ordinal(face + 1)
         ));
     }
     Ok(raw as u32)
@@ -570,14 +574,14 @@ mod tests {
         b.f32(1.0);
         let m = load_err("short.ply", &b.out);
         assert_err(&m, "truncated binary data");
-        assert_err(&m, "vertex 150 of 200");
+        assert_err(&m, "the 151st vertex of 200");
         // Truncated inside the faces.
         let (gpos, quads) = grid(11);
         let faces: Vec<Vec<u32>> = quads.iter().map(|q| q.to_vec()).collect();
         let full = ply_binary_le(&gpos, &faces);
         let m = load_err("cut.ply", &full[..full.len() - 3]);
         assert_err(&m, "truncated binary data");
-        assert_err(&m, "face 99 of 100");
+        assert_err(&m, "the 100th face of 100");
         let m = load_err("cut.ply", &full[..full.len() - 17 * 5]);
         assert_err(&m, "header claims 100 faces but the file holds only 95");
         // Ascii: fewer vertices than claimed, and a malformed number.
@@ -593,7 +597,10 @@ mod tests {
             }
         }
         let m = load_err("bad.ply", text);
-        assert_err(&m, "malformed number '2,5' in vertex 17, property 'y'");
+        assert_err(
+            &m,
+            "malformed number '2,5' in the 18th vertex, property 'y'",
+        );
         // Face index past the vertex count, ascii and binary; negative index.
         let mut text = ascii_ply_points(&pts).replacen(
             "end_header",
@@ -602,13 +609,19 @@ mod tests {
         );
         text.push_str("3 0 1 2\n3 0 1 200\n");
         let m = load_err("idx.ply", &text);
-        assert_err(&m, "face 1 uses vertex index 200, past the 200 vertices");
+        assert_err(
+            &m,
+            "the 2nd face uses vertex index 200, past the 200 vertices",
+        );
         let m = load_err("neg.ply", text.replace("3 0 1 200", "3 0 -1 2"));
-        assert_err(&m, "face 1 has a negative vertex index -1");
+        assert_err(&m, "the 2nd face has a negative vertex index -1");
         let mut bad_faces = faces.clone();
         bad_faces[3][2] = 5000;
         let m = load_err("idx_bin.ply", ply_binary_le(&gpos, &bad_faces));
-        assert_err(&m, "face 3 uses vertex index 5000, past the 121 vertices");
+        assert_err(
+            &m,
+            "the 4th face uses vertex index 5000, past the 121 vertices",
+        );
         // Header problems.
         let m = load_err("noend.ply", "ply\nformat ascii 1.0\nelement vertex 3\n");
         assert_err(&m, "no 'end_header'");

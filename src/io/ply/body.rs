@@ -7,7 +7,7 @@ use glam::Vec3;
 
 use super::{bytes, face_index, Element, Kind, Plan, Property, Res, Scalar};
 use crate::geometry::{srgb_to_linear, Geometry};
-use crate::io::{push_fan, quote};
+use crate::io::{ordinal, push_fan, quote};
 
 // ----- binary -----
 
@@ -39,8 +39,10 @@ fn claims_more(el: &Element, held: usize) -> String {
 
 fn truncated(el: &Element, record: usize) -> String {
     format!(
-        "truncated binary data: the file ends inside {} {record} of {}",
-        el.name, el.count
+        "truncated binary data: the file ends inside the {} {} of {}",
+        ordinal(record + 1),
+        el.name,
+        el.count
     )
 }
 
@@ -319,9 +321,14 @@ struct AsciiRecords<'a> {
 
 impl<'a> AsciiRecords<'a> {
     fn next(&mut self, el: &Element, r: usize) -> Res<&'a str> {
-        self.tokens
-            .next()
-            .ok_or_else(|| format!("the file ends inside {} {r} of {}", el.name, el.count))
+        self.tokens.next().ok_or_else(|| {
+            format!(
+                "the file ends inside the {} {} of {}",
+                ordinal(r + 1),
+                el.name,
+                el.count
+            )
+        })
     }
     fn integer(&mut self, el: &Element, r: usize, p: &Property) -> Res<i64> {
         let tok = self.next(el, r)?;
@@ -330,8 +337,9 @@ impl<'a> AsciiRecords<'a> {
             Err(_) => match tok.parse::<f64>() {
                 Ok(v) if v.fract() == 0.0 && v.abs() < 9.0e15 => Ok(v as i64),
                 _ => Err(format!(
-                    "malformed integer {} in {} {r}, property '{}'",
+                    "malformed integer {} in the {} {}, property '{}'",
                     quote(tok),
+                    ordinal(r + 1),
                     el.name,
                     p.name
                 )),
@@ -354,8 +362,9 @@ impl Records for AsciiRecords<'_> {
         let tok = self.next(el, r)?;
         tok.parse::<f64>().map_err(|_| {
             format!(
-                "malformed number {} in {} {r}, property '{}'",
+                "malformed number {} in the {} {}, property '{}'",
                 quote(tok),
+                ordinal(r + 1),
                 el.name,
                 p.name
             )
