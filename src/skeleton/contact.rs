@@ -161,7 +161,8 @@ pub fn contact_cells(grid: &Grid, regions: &[Region], branch: &FusedBranch) -> V
     cut
 }
 
-fn median(v: &[f32]) -> f32 {
+/// The middle value of `v` (the upper one of an even count); 0 for none.
+pub(crate) fn median(v: &[f32]) -> f32 {
     let mut s = v.to_vec();
     s.sort_by(f32::total_cmp);
     s.get(s.len() / 2).copied().unwrap_or(0.0)

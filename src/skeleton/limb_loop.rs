@@ -14,7 +14,7 @@
 //! sides enter at about the same height (hands on the head: the arm at the shoulder, the
 //! head at the neck), it is no resting hand, and nothing is cut here.
 
-use crate::skeleton::contact::{contact_cells, FusedBranch};
+use crate::skeleton::contact::{contact_cells, median, FusedBranch};
 use crate::skeleton::graph::path_to_root;
 use crate::skeleton::regions::Region;
 use crate::skeleton::voxel::{neighbours26, Grid};
@@ -260,12 +260,6 @@ fn contact(
     cells.sort_unstable();
     cells.dedup();
     cells
-}
-
-fn median(v: &[f32]) -> f32 {
-    let mut s = v.to_vec();
-    s.sort_by(f32::total_cmp);
-    s.get(s.len() / 2).copied().unwrap_or(0.0)
 }
 
 #[cfg(test)]
