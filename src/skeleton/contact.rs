@@ -10,7 +10,7 @@
 //! into a tree with the head apart.
 
 use crate::skeleton::graph::path_to_root;
-use crate::skeleton::regions::Region;
+use crate::skeleton::regions::{neighbour_regions, Region};
 use crate::skeleton::voxel::{neighbours26, Grid};
 use glam::Vec3;
 
@@ -168,6 +168,21 @@ pub(crate) fn median(v: &[f32]) -> f32 {
     s.get(s.len() / 2).copied().unwrap_or(0.0)
 }
 
+/// The common ancestor of regions `a` and `b` when both lie at least `min_apart`
+/// (geodesic) above it: two branches that part far below them.
+pub(crate) fn parted_below(
+    regions: &[Region],
+    a: usize,
+    b: usize,
+    min_apart: f32,
+) -> Option<usize> {
+    let (pa, pb) = (path_to_root(regions, a), path_to_root(regions, b));
+    let &lca = pa.iter().find(|r| pb.contains(r))?;
+    let h = regions[lca].min_height;
+    (regions[a].min_height - h >= min_apart && regions[b].min_height - h >= min_apart)
+        .then_some(lca)
+}
+
 /// Cells where two branches of the region tree touch far from where they part: in a
 /// body sliced into a tree, a region touches only its parent and its children, so a
 /// touch between regions whose common ancestor lies at least `min_apart` (geodesic)
@@ -179,41 +194,19 @@ pub fn branch_contacts(
     region_of: &[u32],
     min_apart: f32,
 ) -> Vec<usize> {
-    let nb = neighbours26();
     let mut cut = Vec::new();
     let mut verdict: std::collections::HashMap<(u32, u32), bool> = Default::default();
     for (ri, reg) in regions.iter().enumerate() {
         for &i in &reg.cells {
-            let c = grid.cell(i as usize);
-            let mut touches = false;
-            for (d, _) in nb.iter() {
-                let m = c + *d;
-                if !grid.contains(m) {
-                    continue;
-                }
-                let rj = region_of[grid.index(m)];
-                if rj == u32::MAX || rj as usize == ri {
-                    continue;
-                }
-                let rj = rj as usize;
-                if regions[ri].parent == Some(rj) || regions[rj].parent == Some(ri) {
-                    continue;
+            let touches = neighbour_regions(grid, region_of, i as usize).any(|(_, rj)| {
+                if rj == ri || regions[ri].parent == Some(rj) || regions[rj].parent == Some(ri) {
+                    return false;
                 }
                 let key = (ri.min(rj) as u32, ri.max(rj) as u32);
-                let apart = *verdict.entry(key).or_insert_with(|| {
-                    let (pa, pb) = (path_to_root(regions, ri), path_to_root(regions, rj));
-                    let Some(&lca) = pa.iter().find(|r| pb.contains(r)) else {
-                        return false;
-                    };
-                    let h = regions[lca].min_height;
-                    regions[ri].min_height - h >= min_apart
-                        && regions[rj].min_height - h >= min_apart
-                });
-                if apart {
-                    touches = true;
-                    break;
-                }
-            }
+                *verdict
+                    .entry(key)
+                    .or_insert_with(|| parted_below(regions, ri, rj, min_apart).is_some())
+            });
             if touches {
                 cut.push(i as usize);
             }

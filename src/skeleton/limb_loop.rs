@@ -14,10 +14,10 @@
 //! sides enter at about the same height (hands on the head: the arm at the shoulder, the
 //! head at the neck), it is no resting hand, and nothing is cut here.
 
-use crate::skeleton::contact::{contact_cells, median, FusedBranch};
+use crate::skeleton::contact::{contact_cells, median, parted_below, FusedBranch};
 use crate::skeleton::graph::path_to_root;
-use crate::skeleton::regions::Region;
-use crate::skeleton::voxel::{neighbours26, Grid};
+use crate::skeleton::regions::{neighbour_regions, Region};
+use crate::skeleton::voxel::Grid;
 
 /// A run's region this much wider than the run's median so far is the body it enters.
 const WIDER: f32 = 2.5;
@@ -83,16 +83,15 @@ pub fn limb_loops(
         }
         // The side entering lower rests on what it enters: its whole length is cut from
         // everything but the limb itself (both sides and what hangs off them).
+        // A run holds at least RUN regions before its entry.
         let ((lower_run, entry), upper) = if ha < hb {
             ((&run_a[..ka], run_a[ka]), run_b[kb - 1])
         } else {
             ((&run_b[..kb], run_b[kb]), run_a[ka - 1])
         };
-        let Some(&lower) = lower_run.last() else {
-            continue;
-        };
-        let side = subtree(regions, lower);
-        let limb: Vec<bool> = subtree(regions, upper)
+        let lower = lower_run[lower_run.len() - 1];
+        let side = subtree(&children, lower);
+        let limb: Vec<bool> = subtree(&children, upper)
             .iter()
             .zip(&side)
             .map(|(u, l)| *u || *l)
@@ -122,7 +121,8 @@ pub fn limb_loops(
 }
 
 /// A region among the first [`NEAR_LEAF`] of `path` touching a region of another branch
-/// whose common ancestor with it lies `apart` below both: that region and the ancestor.
+/// whose common ancestor with it lies `apart` below both ([`parted_below`]): that other
+/// region and the ancestor.
 fn meeting(
     grid: &Grid,
     regions: &[Region],
@@ -130,25 +130,18 @@ fn meeting(
     path: &[usize],
     apart: f32,
 ) -> Option<(usize, usize)> {
+    // Many cells of a region touch the same other region: each pair is judged once.
+    let mut judged: std::collections::HashMap<(usize, usize), Option<usize>> = Default::default();
     for &ri in path.iter().take(NEAR_LEAF) {
         for &i in &regions[ri].cells {
-            let c = grid.cell(i as usize);
-            for (d, _) in neighbours26() {
-                let m = c + d;
-                if !grid.contains(m) {
+            for (_, rj) in neighbour_regions(grid, region_of, i as usize) {
+                if path.contains(&rj) {
                     continue;
                 }
-                let rj = region_of[grid.index(m)];
-                if rj == u32::MAX || path.contains(&(rj as usize)) {
-                    continue;
-                }
-                let rj = rj as usize;
-                let other = path_to_root(regions, rj);
-                let Some(&lca) = other.iter().find(|r| path.contains(r)) else {
-                    continue;
-                };
-                let h = regions[lca].min_height;
-                if regions[ri].min_height - h >= apart && regions[rj].min_height - h >= apart {
+                let lca = *judged
+                    .entry((ri, rj))
+                    .or_insert_with(|| parted_below(regions, ri, rj, apart));
+                if let Some(lca) = lca {
                     return Some((rj, lca));
                 }
             }
@@ -199,32 +192,21 @@ fn rested_on(
     out
 }
 
-/// Whether each region lies in the subtree of `top` (`top` included).
-fn subtree(regions: &[Region], top: usize) -> Vec<bool> {
-    let mut inside: Vec<Option<bool>> = vec![None; regions.len()];
-    inside[top] = Some(true);
-    for r in 0..regions.len() {
-        // Up to the first region already known, then mark the way down with its answer.
-        let mut way = Vec::new();
-        let mut q = Some(r);
-        let known = loop {
-            match q {
-                None => break false,
-                Some(i) => match inside[i] {
-                    Some(v) => break v,
-                    None if way.len() > regions.len() => break false,
-                    None => {
-                        way.push(i);
-                        q = regions[i].parent;
-                    }
-                },
+/// Whether each region lies in the subtree of `top` (`top` included), from the regions'
+/// children.
+fn subtree(children: &[Vec<usize>], top: usize) -> Vec<bool> {
+    let mut inside = vec![false; children.len()];
+    inside[top] = true;
+    let mut stack = vec![top];
+    while let Some(r) = stack.pop() {
+        for &c in &children[r] {
+            if !inside[c] {
+                inside[c] = true;
+                stack.push(c);
             }
-        };
-        for i in way {
-            inside[i] = Some(known);
         }
     }
-    inside.into_iter().map(|v| v == Some(true)).collect()
+    inside
 }
 
 /// The contact of the regions marked in `side` with every region not marked in `limb`:
@@ -242,15 +224,8 @@ fn contact(
             continue;
         }
         for &i in &reg.cells {
-            let c = grid.cell(i as usize);
-            for (d, _) in neighbours26() {
-                let m = c + d;
-                if !grid.contains(m) {
-                    continue;
-                }
-                let j = grid.index(m);
-                let o = region_of[j];
-                if o != u32::MAX && !limb[o as usize] {
+            for (j, o) in neighbour_regions(grid, region_of, i as usize) {
+                if !limb[o] {
                     cells.push(i as usize);
                     cells.push(j);
                 }

@@ -97,6 +97,25 @@ pub fn grow_regions(grid: &Grid, layers: &Layers) -> (Vec<Region>, Vec<u32>) {
     (regions, region_of)
 }
 
+/// The cells next to cell `i` (26-neighbourhood) that lie in a region, each with its
+/// region: where regions touch.
+pub fn neighbour_regions<'a>(
+    grid: &'a Grid,
+    region_of: &'a [u32],
+    i: usize,
+) -> impl Iterator<Item = (usize, usize)> + 'a {
+    let c = grid.cell(i);
+    neighbours26().into_iter().filter_map(move |(d, _)| {
+        let m = c + d;
+        if !grid.contains(m) {
+            return None;
+        }
+        let j = grid.index(m);
+        let r = region_of[j];
+        (r != u32::MAX).then_some((j, r as usize))
+    })
+}
+
 /// The L1 median (spatial median) by Weiszfeld's iteration, started at the mean: the
 /// point minimising the sum of distances, robust to outliers and uneven density.
 pub fn l1_median(points: &[Vec3]) -> Vec3 {

@@ -139,8 +139,8 @@ impl<'a> PointCells<'a> {
         let mut best = reach * reach;
         for k in 0..=r {
             // Ring k's cells lie at least (k - 1) cells from q.
-            let near = (k - 1).max(0) as f32 * grid.size;
-            if near * near >= best {
+            let ring = (k - 1).max(0) as f32 * grid.size;
+            if ring * ring >= best {
                 break;
             }
             for dz in -k..=k {
@@ -248,13 +248,18 @@ impl Surface<'_> {
     /// rays cross the surface evenly. `false` for a point so near the surface that no
     /// ray can be told from grazing it, or farther than `NEAR`.
     pub fn outside(&self, q: Vec3) -> bool {
+        self.outside_by(q).is_some()
+    }
+
+    /// [`Self::outside`], with `q`'s distance to the nearest point when it is outside.
+    fn outside_by(&self, q: Vec3) -> Option<f32> {
         let size = self.cells.grid.size;
         let c = self.cells.clearance_or_near(q, REACH * size, GRAZE * size);
         if c >= NEAR * size || c < GRAZE * size {
-            return false;
+            return None;
         }
         let eps = (0.8 * c).min(MARGIN * size);
-        self.odd_rays_until(q, eps, OUTSIDE + 1, u32::MAX) <= OUTSIDE
+        (self.odd_rays_until(q, eps, OUTSIDE + 1, u32::MAX) <= OUTSIDE).then_some(c)
     }
 }
 
@@ -358,8 +363,7 @@ fn inside_place(pa: Vec3, pb: Vec3, surface: &Surface) -> Option<(f32, Vec3)> {
     // The samples outside, each with its distance to the nearest point.
     let out: Vec<(f32, f32)> = (1..n)
         .map(|k| k as f32 / n as f32)
-        .filter(|&t| surface.outside(pa + along * t))
-        .map(|t| (t, surface.cells.clearance(pa + along * t, REACH * size)))
+        .filter_map(|t| surface.outside_by(pa + along * t).map(|c| (t, c)))
         .collect();
     let (first, last) = (out.first()?.0, out.last()?.0);
     let farthest = out.iter().max_by(|x, y| x.1.total_cmp(&y.1))?.0;
