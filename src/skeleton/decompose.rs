@@ -261,7 +261,8 @@ fn hand_tips_across_seams(sk: &mut CurveSkeleton, stages: &Stages, tip_reach: f3
         depth[i] = depth[i].max(1.0);
     }
     for a in 0..2 {
-        sk.tips[1 + a] = refine::chain_tip(&stages.grid, &depth, tip_reach, &sk.nodes, &sk.arms[a]);
+        sk.tips[1 + a] =
+            refine::chain_tip(&stages.grid, &depth, tip_reach, &sk.nodes, &sk.arms[a], &[]);
     }
 }
 

@@ -47,7 +47,7 @@ pub use clearance::{keep_clear, PointCells, Surface};
 pub use connection::connection_point;
 pub use head::{settle_neck, NECK_SPINE_DEPTH};
 pub use regularise::{pull_inside, pull_inside_where};
-pub use tips::{chain_tip, end_and_direction, farthest_ahead};
+pub use tips::{chain_tip, end_and_direction, farthest_ahead, Territory};
 
 use crate::skeleton::graph::{Chain, CurveSkeleton, Part, RegionChain, SkeletonNode, Topology};
 use crate::skeleton::regions::Region;
@@ -276,8 +276,21 @@ fn assemble(
     let arm1 = next();
     let leg0 = next();
     let leg1 = next();
-    let tip = |chain: &Chain| tips::tip_of(body, params, &nodes, chain);
-    let tips = [tip(&head), tip(&arm0), tip(&arm1), tip(&leg0), tip(&leg1)];
+    let course = |c: &Chain| -> Vec<Vec3> {
+        let on = c.nodes.iter().map(|&i| nodes[i].position);
+        on.chain(c.beyond.iter().copied()).collect()
+    };
+    let branches = [&head, &arm0, &arm1, &leg0, &leg1];
+    let on_head = tips::hands_on_head(
+        &course(&head),
+        [&course(&arm0), &course(&arm1)],
+        params.tip_reach,
+    );
+    let tip = |k: usize| {
+        let others: &[Vec3] = if k == 0 { &on_head } else { &[] };
+        tips::tip_of(body, params, &nodes, branches[k], others)
+    };
+    let tips = [tip(0), tip(1), tip(2), tip(3), tip(4)];
     CurveSkeleton {
         tips,
         skull,
