@@ -60,12 +60,24 @@ pub fn hands_on_head(head: &[Vec3], arms: [&[Vec3]; 2], reach: f32) -> Vec<Vec3>
     let Some(&head_end) = head.last() else {
         return Vec::new();
     };
-    arms.into_iter()
-        .filter(|arm| arm.last().is_some_and(|e| e.distance(head_end) <= reach))
-        .flatten()
-        .copied()
-        .collect()
+    let mut out = Vec::new();
+    for arm in arms {
+        let Some((end, dir)) = end_and_direction(arm, Part::Arm) else {
+            continue;
+        };
+        if end.distance(head_end) > reach {
+            continue;
+        }
+        out.extend_from_slice(arm);
+        // The hand runs on past the chain's end along the forearm, over the crown.
+        out.extend((1..=8).map(|k| end + dir * (HAND_ON * reach * k as f32 / 8.0)));
+    }
+    out
 }
+
+/// How far a hand laid on the head runs on past its chain's end, as a share of the
+/// tip's reach.
+const HAND_ON: f32 = 0.6;
 
 /// The far end of the body from `end` along `dir`: grown from the end's cell through
 /// body cells (depth > 0) of the chain's territory ahead of it (never more than a cell
@@ -219,7 +231,10 @@ mod tests {
         // A raised arm: its hand far above the head.
         let raised = [Vec3::new(-0.2, 0.55, 0.0), Vec3::new(-0.2, 1.1, 0.0)];
         let others = hands_on_head(&head, [&on, &raised], 0.25);
-        assert_eq!(others, on.to_vec());
+        assert!(others.starts_with(&on) && others.len() == on.len() + 8);
+        // The hand runs on along the forearm, over the crown.
+        let last = others[others.len() - 1];
+        assert!(last.x < on[1].x && last.y > on[1].y, "{last}");
         assert!(hands_on_head(&[], [&on, &raised], 0.25).is_empty());
     }
 
