@@ -9,10 +9,10 @@ use crate::skeleton::graph::{Chain, Part, SkeletonNode};
 use crate::skeleton::voxel::Grid;
 use glam::Vec3;
 
-/// The cells nearer a chain's own course than any other chain's: a tip grows only
-/// through them. Hands laid on the head join it in the solid, and the head's tip grown
-/// through them put the crown on the hands (the head joint 3-6 % of the height high);
-/// an arm's tip grown on across the head ended over the other hand.
+/// The cells nearer a chain's own course than the competing chains' points: a tip
+/// grows only through them. Hands laid on the head join it in the solid, and the head's
+/// tip grown through them put the crown on the hands (the head joint 3-6 % of the
+/// height high; [`hands_on_head`] gives the arms it competes with).
 pub struct Territory {
     own: Vec<Vec3>,
     others: Vec<Vec3>,
@@ -80,9 +80,9 @@ pub fn hands_on_head(head: &[Vec3], arms: [&[Vec3]; 2], reach: f32) -> Vec<Vec3>
 const HAND_ON: f32 = 0.6;
 
 /// The far end of the body from `end` along `dir`: grown from the end's cell through
-/// body cells (depth > 0) of the chain's territory ahead of it (never more than a cell
-/// behind) and within `reach`; the mean of the cells within a cell of the farthest, so a round end
-/// (the crown of the head) gives its middle, not a corner.
+/// body cells (depth > 0) of the chain's territory `own` ahead of it (never more than a
+/// cell behind) and within `reach`; the mean of the cells within a cell of the farthest,
+/// so a round end (the crown of the head) gives its middle, not a corner.
 pub fn farthest_ahead(
     grid: &Grid,
     depth: &[f32],
