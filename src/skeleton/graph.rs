@@ -420,6 +420,17 @@ pub struct Chain {
     pub beyond: Vec<Vec3>,
 }
 
+impl Chain {
+    /// The chain's course over `nodes`: its nodes' positions, then the points beyond.
+    pub fn course(&self, nodes: &[SkeletonNode]) -> Vec<Vec3> {
+        self.nodes
+            .iter()
+            .map(|&i| nodes[i].position)
+            .chain(self.beyond.iter().copied())
+            .collect()
+    }
+}
+
 /// The curve skeleton: a tree of nodes, cut into the six chains of a human.
 #[derive(Clone, Debug)]
 pub struct CurveSkeleton {
@@ -487,11 +498,7 @@ impl CurveSkeleton {
     }
     /// The chain's course: its nodes, then the points beyond them.
     pub fn chain_points(&self, c: &Chain) -> Vec<Vec3> {
-        c.nodes
-            .iter()
-            .map(|&i| self.nodes[i].position)
-            .chain(c.beyond.iter().copied())
-            .collect()
+        c.course(&self.nodes)
     }
     /// The chain's course ([`Self::chain_points`]) with its surface `tip` last.
     pub fn course_to_tip(&self, c: &Chain, tip: Vec3) -> Vec<Vec3> {

@@ -276,14 +276,10 @@ fn assemble(
     let arm1 = next();
     let leg0 = next();
     let leg1 = next();
-    let course = |c: &Chain| -> Vec<Vec3> {
-        let on = c.nodes.iter().map(|&i| nodes[i].position);
-        on.chain(c.beyond.iter().copied()).collect()
-    };
     let branches = [&head, &arm0, &arm1, &leg0, &leg1];
     let on_head = tips::hands_on_head(
-        &course(&head),
-        [&course(&arm0), &course(&arm1)],
+        &head.course(&nodes),
+        [&arm0.course(&nodes), &arm1.course(&nodes)],
         params.tip_reach,
     );
     let tip = |k: usize| {

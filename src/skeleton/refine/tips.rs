@@ -184,12 +184,7 @@ pub fn chain_tip(
     chain: &Chain,
     others: &[Vec3],
 ) -> Vec3 {
-    let pts: Vec<Vec3> = chain
-        .nodes
-        .iter()
-        .map(|&i| nodes[i].position)
-        .chain(chain.beyond.iter().copied())
-        .collect();
+    let pts = chain.course(nodes);
     let Some((end, dir)) = end_and_direction(&pts, chain.part) else {
         return Vec3::ZERO;
     };
