@@ -219,6 +219,7 @@ pub fn branch_contacts(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::skeleton::regions::fixture;
 
     /// A chain of regions `areas` long from `parent`, 0.03 apart along `dir`.
     fn chain(regions: &mut Vec<Region>, parent: usize, areas: &[f32], dir: Vec3) -> usize {
@@ -300,39 +301,17 @@ mod tests {
         parent: usize,
         cells: &[[i32; 3]],
     ) {
-        let mut p = parent;
-        for c in cells {
-            let i = grid.index(glam::IVec3::from(*c));
-            regions.push(Region {
-                layer: regions[p].layer + 1,
-                cells: vec![i as u32],
-                centre: grid.centre(glam::IVec3::from(*c)),
-                area: 1.0,
-                min_height: regions[p].min_height + 1.0,
-                entry_cell: i as u32,
-                parent: Some(p),
-            });
-            p = regions.len() - 1;
-            region_of[i] = p as u32;
-        }
+        let cells: Vec<(glam::IVec3, f32)> =
+            cells.iter().map(|&c| (glam::IVec3::from(c), 1.0)).collect();
+        fixture::chain(grid, regions, region_of, parent, &cells);
     }
 
     #[test]
     fn branches_touching_far_from_where_they_part_are_a_contact() {
         let grid = Grid::covering(Vec3::ZERO, Vec3::new(12.0, 6.0, 0.0), 1.0);
         let mut region_of = vec![u32::MAX; grid.len()];
-        let root = [3, 3, 2];
-        let i0 = grid.index(glam::IVec3::from(root));
-        let mut regions = vec![Region {
-            layer: 0,
-            cells: vec![i0 as u32],
-            centre: Vec3::ZERO,
-            area: 1.0,
-            min_height: 0.0,
-            entry_cell: i0 as u32,
-            parent: None,
-        }];
-        region_of[i0] = 0;
+        let root = glam::IVec3::new(3, 3, 2);
+        let mut regions = fixture::root(&grid, &mut region_of, root, 1.0);
         // One branch runs along y = 3; the other climbs to y = 5 and comes back down
         // to touch the first at its far end. Where they part, their first cells touch
         // diagonally too: that is the junction, not a contact.

@@ -240,6 +240,7 @@ fn contact(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::skeleton::regions::fixture;
     use glam::{IVec3, Vec3};
 
     /// The cell at `c`, the tests' coordinates being offset into the grid.
@@ -255,22 +256,8 @@ mod tests {
         parent: usize,
         cells: &[([i32; 3], f32)],
     ) -> usize {
-        let mut p = parent;
-        for &(c, area) in cells {
-            let i = grid.index(at(c));
-            regions.push(Region {
-                layer: regions[p].layer + 1,
-                cells: vec![i as u32],
-                centre: grid.centre(at(c)),
-                area,
-                min_height: regions[p].min_height + 1.0,
-                entry_cell: i as u32,
-                parent: Some(p),
-            });
-            p = regions.len() - 1;
-            region_of[i] = p as u32;
-        }
-        p
+        let cells: Vec<(IVec3, f32)> = cells.iter().map(|&(c, a)| (at(c), a)).collect();
+        fixture::chain(grid, regions, region_of, parent, &cells)
     }
 
     /// A trunk up x = 0 from the root, a wide "thigh" down from it, and an arm in two
@@ -279,18 +266,7 @@ mod tests {
     fn resting_arm() -> (Grid, Vec<Region>, Vec<u32>, usize, [usize; 2]) {
         let grid = Grid::covering(Vec3::ZERO, Vec3::splat(30.0), 1.0);
         let mut region_of = vec![u32::MAX; grid.len()];
-        let root = [0, 0, 0];
-        let i0 = grid.index(at(root));
-        let mut regions = vec![Region {
-            layer: 0,
-            cells: vec![i0 as u32],
-            centre: Vec3::ZERO,
-            area: 40.0,
-            min_height: 0.0,
-            entry_cell: i0 as u32,
-            parent: None,
-        }];
-        region_of[i0] = 0;
+        let mut regions = fixture::root(&grid, &mut region_of, at([0, 0, 0]), 40.0);
         let trunk: Vec<([i32; 3], f32)> = (1..=12).map(|y| ([0, y, 0], 40.0)).collect();
         let top = run(&grid, &mut regions, &mut region_of, 0, &trunk);
         let thigh: Vec<([i32; 3], f32)> = (1..=4).map(|y| ([1, -y, 0], 30.0)).collect();

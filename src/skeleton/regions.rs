@@ -116,6 +116,56 @@ pub fn neighbour_regions<'a>(
     })
 }
 
+/// Hand-built region trees for the tests of the stages that read them.
+#[cfg(test)]
+pub(crate) mod fixture {
+    use super::Region;
+    use crate::skeleton::voxel::Grid;
+    use glam::{IVec3, Vec3};
+
+    /// A tree of one root region, a single cell at `cell` of the given `area`.
+    pub fn root(grid: &Grid, region_of: &mut [u32], cell: IVec3, area: f32) -> Vec<Region> {
+        let i = grid.index(cell);
+        region_of[i] = 0;
+        vec![Region {
+            layer: 0,
+            cells: vec![i as u32],
+            centre: Vec3::ZERO,
+            area,
+            min_height: 0.0,
+            entry_cell: i as u32,
+            parent: None,
+        }]
+    }
+
+    /// Regions of one cell each along `cells` (each with its area), chained from
+    /// `parent` a layer and a unit of height apart; returns the last.
+    pub fn chain(
+        grid: &Grid,
+        regions: &mut Vec<Region>,
+        region_of: &mut [u32],
+        parent: usize,
+        cells: &[(IVec3, f32)],
+    ) -> usize {
+        let mut p = parent;
+        for &(c, area) in cells {
+            let i = grid.index(c);
+            regions.push(Region {
+                layer: regions[p].layer + 1,
+                cells: vec![i as u32],
+                centre: grid.centre(c),
+                area,
+                min_height: regions[p].min_height + 1.0,
+                entry_cell: i as u32,
+                parent: Some(p),
+            });
+            p = regions.len() - 1;
+            region_of[i] = p as u32;
+        }
+        p
+    }
+}
+
 /// The L1 median (spatial median) by Weiszfeld's iteration, started at the mean: the
 /// point minimising the sum of distances, robust to outliers and uneven density.
 pub fn l1_median(points: &[Vec3]) -> Vec3 {
