@@ -16,7 +16,7 @@ use glam::{IVec3, Vec3};
 mod limbs;
 mod reach;
 use limbs::{arms_hang_check, bend_checks, limb_checks};
-use reach::bones_reach_the_body;
+use reach::{bones_reach_the_body, head_reaches_the_crown};
 
 /// The body's solid, for inside tests in the input frame.
 #[derive(Clone, Copy)]
@@ -215,6 +215,7 @@ pub fn check_rig(rig: &Rig, ev: &Evidence) -> RigCheck {
     checks.extend(bend_checks(rig));
     checks.extend(ev.user_up.map(|u| head_up_check(rig, u)));
     checks.push(bones_reach_the_body(rig, &ev.body));
+    checks.extend(head_reaches_the_crown(rig, &ev.body));
     let sureness = RigCheck::sureness_of(&checks);
     checks.push(margins_together(sureness, ev.cut_along_grooves));
     checks.push(density_check(ev));
@@ -729,6 +730,27 @@ mod tests {
             (moved - rig.joints[e].position).length() < 0.1,
             "elbow at {moved}"
         );
+    }
+
+    #[test]
+    fn a_head_bone_that_stops_short_of_the_crown_fails() {
+        let (sk, grid, depth, rig) = stick_body();
+        let crown = |r: &Rig| {
+            run(&sk, &grid, &depth, r, None)
+                .checks
+                .into_iter()
+                .find(|c| c.name == "head_reaches_the_crown")
+                .map(|c| (c.passed, c.value))
+        };
+        let (ok, whole) = crown(&rig).unwrap_or((false, 1.0));
+        assert!(ok && whole < 0.015, "{whole}");
+        // The head's chain stopped 12 cm below the top of the head: the crown, the
+        // standing height and the skull base all low.
+        let mut short = rig.clone();
+        let head = short.index(Bone::Head).unwrap_or(0);
+        short.joints[head].tail -= Vec3::Y * 0.12;
+        let (ok, low) = crown(&short).unwrap_or((true, 0.0));
+        assert!(!ok && low > 0.04, "{low}");
     }
 
     #[test]
