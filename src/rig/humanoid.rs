@@ -440,7 +440,10 @@ fn put_arm(
     // the torso (beside and below the neck by proportion) — an arm held forward
     // or up blurs the first much more than a broad or narrow torso the second.
     let sign = if side == 0 { 1.0 } else { -1.0 };
-    let by_torso = neck + f.left * sign * p::SHOULDER_OUT * h - f.up * p::SHOULDER_DOWN * h;
+    // Beside and below the neck in the upper torso's own frame: a torso bowed forward
+    // carries its shoulders with it, below the neck along the spine, not the world.
+    let (up, left) = upper_torso_frame(chest, neck, f);
+    let by_torso = neck + left * sign * p::SHOULDER_OUT * h - up * p::SHOULDER_DOWN * h;
     // An arm held against the torso has no upper arm in its chain (the branch
     // begins at the elbow, where it leaves the torso): its axis points anywhere.
     let mut shoulder = if (l.root - by_torso).length() > 0.5 * p::UPPER_ARM * h {
@@ -474,6 +477,22 @@ fn put_arm(
     joints.push(joint(ua, shoulder, elbow, 0.6));
     joints.push(joint(la, elbow, l.end, elbow_conf));
     joints.push(joint(hd, l.end, l.tip, 0.6));
+}
+
+/// How far forward or back the upper torso leans, from the chest joint to the neck,
+/// before the shoulders follow it: an upright body leans a little either way, and the
+/// proportions below the neck were measured on upright bodies.
+const UPRIGHT_LEAN: f32 = 0.26; // 15°
+
+/// The upper torso's up: the body's up turned forward or back by how much more than
+/// [`UPRIGHT_LEAN`] the chest-to-neck line leans (a bow carries the shoulders with it,
+/// below the neck along the spine), in the plane of up and front, so that a neck a
+/// little off to one side does not move both shoulders; and the body's left.
+fn upper_torso_frame(chest: Vec3, neck: Vec3, f: Frame) -> (Vec3, Vec3) {
+    let d = neck - chest;
+    let lean = d.dot(f.front).atan2(d.dot(f.up));
+    let beyond = lean.signum() * (lean.abs() - UPRIGHT_LEAN).max(0.0);
+    (f.up * beyond.cos() + f.front * beyond.sin(), f.left)
 }
 
 /// One leg's thigh, shin, foot and toes joints; `side` 0 is the person's left.
@@ -696,6 +715,31 @@ mod tests {
         };
         assert!(sa.y > 1.3, "free arm's shoulder at {sa}");
         assert!((sa - sb).length() < 0.05 * 1.8, "shoulders {sa} and {sb}");
+    }
+
+    #[test]
+    fn a_bowed_upper_torso_carries_the_shoulders_an_upright_one_does_not() {
+        let f = Frame {
+            up: Vec3::Y,
+            front: Vec3::Z,
+            left: Vec3::X,
+            h: 1.7,
+        };
+        let chest = Vec3::new(0.0, 1.2, 0.0);
+        let leaning = |deg: f32, aside: f32| {
+            let a = deg.to_radians();
+            let neck = chest + Vec3::new(aside, a.cos(), a.sin()) * 0.3;
+            upper_torso_frame(chest, neck, f)
+        };
+        // Upright, a little forward and off to one side: the body's own frame.
+        let (up, left) = leaning(10.0, 0.05);
+        assert!(up.abs_diff_eq(Vec3::Y, 1e-6) && left == Vec3::X, "{up}");
+        // Bowed 60° forward: turned by the 45° beyond the upright lean.
+        let (up, _) = leaning(60.0, 0.0);
+        let turned = up.dot(Vec3::Y).acos().to_degrees();
+        assert!((turned - 45.0).abs() < 0.5 && up.z > 0.0, "{turned} {up}");
+        // Leaning back as far: turned back.
+        assert!(leaning(-60.0, 0.0).0.z < -0.6);
     }
 
     #[test]
