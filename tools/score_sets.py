@@ -6,7 +6,8 @@ Runs ../shared/eval/score.py (rig with `--frame input --naming vrm`, no --allow-
 on data/humans (scan, cloud, mesh), data/rigged, and, where they exist under --sets
 (default /work/sets), the sets made by tools/variants.py (DIR/variants), tools/mhsets.py
 (DIR/poses, DIR/scanner/EFFECT; DIR/heldout with --heldout), tools/mhclothes.py (DIR/clothed) and
-tools/depthcam.py (DIR/depthcam) and tools/tosca.py (DIR/tosca) — then prints one row per set: cases, refused (exit 2),
+tools/depthcam.py (DIR/depthcam) and tools/posed.py (DIR/tosca, DIR/scape) — then prints
+one row per set: cases, refused (exit 2),
 written with a joint more than 15 % of the height off (a silent failure: the worst bug),
 joint error median, PCK@5 and PCK@10 over the written rigs and over all cases (a refusal
 counts as a miss there, as score.py counts it). Per-case rows go to OUT/NAME.json.
@@ -43,6 +44,7 @@ def sets(base):
         yield "clothed_" + inp, os.path.join(base, "clothed"), inp
     yield "depthcam", os.path.join(base, "depthcam"), "scan"
     yield "tosca", os.path.join(base, "tosca"), "mesh"
+    yield "scape", os.path.join(base, "scape"), "mesh"
     for folder in ("scanner", "heldout_scanner"):
         scanner = os.path.join(base, folder)
         if os.path.isdir(scanner):

@@ -1,12 +1,16 @@
-"""A held-out set of posed human meshes with joints carried over from a rest pose.
+"""Held-out sets of posed human meshes with joints carried over from a rest pose.
 
-    .venv/bin/python tools/tosca.py MESHES OUT [--bin slicerig] [--check-transfer]
+    .venv/bin/python tools/posed.py MESHES OUT [--bin slicerig] [--prefix P]
+    .venv/bin/python tools/posed.py --check-transfer
 
-MESHES is a folder of OFF meshes of the same people in many poses, each person's meshes
-sharing one triangulation (the TOSCA humans: david*, michael*, victoria*, e.g. the
-`data/tosca-off` folder of the public NafieAmrani/becos-code snapshot, brought with the
-library's `fetch` and `git show` out of it; never commit them). Writes OUT/NAME.obj for
-every mesh and, for every pose but the person's rest pose (NAME0, a T-pose), OUT/NAME.
+MESHES is a folder of OFF meshes NAME<number>.off of the same people in many poses, each
+person's meshes (one NAME) sharing one triangulation: the TOSCA humans (david*, michael*,
+victoria*: cm, z up) or the SCAPE scans of one real person (mesh*: metres, x up). Both
+are in public snapshots brought with the library's `fetch` and taken out with `git show`
+(TOSCA: NafieAmrani/becos-code, data/tosca-off; SCAPE:
+Batucan2601/Intrinsic-Symmetry-Curve-Generation-, Trilateral/Mesh/SCB/Data/SCAPE/Meshes);
+never commit them. Writes OUT/P<name>.obj for every mesh and, for every pose but each
+person's rest pose (the lowest number: a T-pose or a standing pose), OUT/P<name>.
 joints.json in the layout of ../shared/data/humans, so tools/score_sets.py and
 ../shared/eval/score.py score the set.
 
@@ -19,8 +23,8 @@ posed rigs agree with the rest rig: a joint far off (over 10 %, a silent failure
 ../shared/data/humans, whose poses share a triangulation and have truth: the A-pose's true
 joints carried to the other poses, against their own truth.
 
-Units are kept (TOSCA's are centimetres, z up): the set also checks that slicerig reads
-an unusual unit and up. Needs numpy (the test venv).
+Units and up are kept: the sets also check that slicerig reads an unusual unit and up.
+Needs numpy (the test venv).
 """
 import argparse
 import json
@@ -123,6 +127,7 @@ def main():
     ap.add_argument("meshes", nargs="?")
     ap.add_argument("out", nargs="?")
     ap.add_argument("--bin", default=os.path.join(ROOT, "target", "release", "slicerig"))
+    ap.add_argument("--prefix", default="", help="put before every case name")
     ap.add_argument("--check-transfer", action="store_true")
     a = ap.parse_args()
     if a.check_transfer:
@@ -133,30 +138,38 @@ def main():
     os.makedirs(a.out, exist_ok=True)
     people = {}
     for f in sorted(os.listdir(a.meshes)):
-        m = re.fullmatch(r"(david|michael|victoria)(\d+)\.off", f)
+        m = re.fullmatch(r"([A-Za-z_]+)(\d+)\.off", f)
         if m:
-            people.setdefault(m.group(1), []).append(int(m.group(2)))
+            people.setdefault(m.group(1), []).append(m.group(2))
     for person, poses in sorted(people.items()):
-        if 0 not in poses:
-            print("%s: no rest pose %s0.off, skipped" % (person, person))
-            continue
+        poses.sort(key=int)
         verts = {}
-        for k in sorted(poses):
-            v, faces = read_off(os.path.join(a.meshes, "%s%d.off" % (person, k)))
-            write_obj(os.path.join(a.out, "%s%d.obj" % (person, k)), v, faces)
-            verts[k] = v
-        joints, h, up, front = rest_rig(a.bin, os.path.join(a.out, "%s0.obj" % person))
-        for k in sorted(poses):
-            if k == 0:
+        for k in poses:
+            path = os.path.join(a.meshes, "%s%s.off" % (person, k))
+            try:
+                v, faces = read_off(path)
+            except ValueError as e:
+                print("skipped:", e)
                 continue
-            case = "%s%d" % (person, k)
-            doc = {"case": case, "shape": person, "pose": str(k), "unit": "cm", "height": h,
-                   "up": up, "front": front, "joints": carry(verts[0], verts[k], joints, h),
-                   "truth": "slicerig's rest-pose rig of %s0, carried" % person}
+            # Only meshes of the rest pose's triangulation can carry its joints.
+            if verts and len(v) != len(next(iter(verts.values()))):
+                print("skipped: %s: %d vertices, not the rest pose's" % (path, len(v)))
+                continue
+            write_obj(os.path.join(a.out, "%s%s%s.obj" % (a.prefix, person, k)), v, faces)
+            verts[k] = v
+        poses = list(verts)
+        if len(poses) < 2:
+            continue
+        rest = poses[0]
+        joints, h, up, front = rest_rig(a.bin, os.path.join(a.out, "%s%s%s.obj" % (a.prefix, person, rest)))
+        for k in poses[1:]:
+            case = "%s%s%s" % (a.prefix, person, k)
+            doc = {"case": case, "shape": person, "pose": k, "height": h,
+                   "up": up, "front": front, "joints": carry(verts[rest], verts[k], joints, h),
+                   "truth": "slicerig's rest-pose rig of %s%s, carried" % (person, rest)}
             with open(os.path.join(a.out, case + ".joints.json"), "w") as f:
                 json.dump(doc, f, indent=1)
-        print("%s: %d poses, rest height %.1f" % (person, len(poses) - 1, h))
-
+        print("%s: %d poses, rest %s%s, height %.3f" % (person, len(poses) - 1, person, rest, h))
 
 if __name__ == "__main__":
     main()
