@@ -65,19 +65,15 @@ impl Ui {
     }
 }
 
-/// The `-v` table: seconds per stage, then the total.
+/// The `-v` table: seconds per stage, then the total. The seconds come first, so that a
+/// long stage name (a skeleton reading with its retries named) does not push every
+/// figure to the far right.
 pub fn timings(what: &Path, timings: &[(String, f64)], total: f64) -> String {
-    let w = timings
-        .iter()
-        .map(|(s, _)| s.chars().count())
-        .max()
-        .unwrap_or(0)
-        .max(5);
     let mut s = format!("slicerig: {}: stage timings\n", what.display());
     for (name, t) in timings {
-        s.push_str(&format!("  {name:<w$}  {t:8.3} s\n"));
+        s.push_str(&format!("  {t:8.3} s  {name}\n"));
     }
-    s.push_str(&format!("  {:<w$}  {total:8.3} s", "total"));
+    s.push_str(&format!("  {total:8.3} s  total"));
     s
 }
 
@@ -135,5 +131,21 @@ mod tests {
         assert_eq!(count(1, "warning", "warnings"), "1 warning");
         assert_eq!(count(0, "warning", "warnings"), "0 warnings");
         assert_eq!(count(12345, "vertex", "vertices"), "12,345 vertices");
+    }
+
+    #[test]
+    fn the_timing_table_keeps_its_figures_in_one_column() {
+        let long =
+            "rig and self-check: a 2x finer grid, contacts cut — failed spine_runs_to_the_head";
+        let rows = [("read".to_string(), 0.012), (long.to_string(), 0.5)];
+        let t = timings(Path::new("a.ply"), &rows, 1.25);
+        let lines: Vec<&str> = t.lines().collect();
+        assert_eq!(lines.len(), 4, "{t}");
+        assert_eq!(lines[1], "     0.012 s  read");
+        assert!(
+            lines[2].starts_with("     0.500 s  rig and self-check"),
+            "{t}"
+        );
+        assert_eq!(lines[3], "     1.250 s  total");
     }
 }
