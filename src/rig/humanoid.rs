@@ -442,8 +442,8 @@ fn put_arm(
     let sign = if side == 0 { 1.0 } else { -1.0 };
     // Beside and below the neck in the upper torso's own frame: a torso bowed forward
     // carries its shoulders with it, below the neck along the spine, not the world.
-    let (up, left) = upper_torso_frame(chest, neck, f);
-    let by_torso = neck + left * sign * p::SHOULDER_OUT * h - up * p::SHOULDER_DOWN * h;
+    let up = upper_torso_up(chest, neck, f);
+    let by_torso = neck + f.left * sign * p::SHOULDER_OUT * h - up * p::SHOULDER_DOWN * h;
     // An arm held against the torso has no upper arm in its chain (the branch
     // begins at the elbow, where it leaves the torso): its axis points anywhere.
     let mut shoulder = if (l.root - by_torso).length() > 0.5 * p::UPPER_ARM * h {
@@ -487,12 +487,12 @@ const UPRIGHT_LEAN: f32 = 0.26; // 15°
 /// The upper torso's up: the body's up turned forward or back by how much more than
 /// [`UPRIGHT_LEAN`] the chest-to-neck line leans (a bow carries the shoulders with it,
 /// below the neck along the spine), in the plane of up and front, so that a neck a
-/// little off to one side does not move both shoulders; and the body's left.
-fn upper_torso_frame(chest: Vec3, neck: Vec3, f: Frame) -> (Vec3, Vec3) {
+/// little off to one side does not move both shoulders. Square to the body's left.
+fn upper_torso_up(chest: Vec3, neck: Vec3, f: Frame) -> Vec3 {
     let d = neck - chest;
     let lean = d.dot(f.front).atan2(d.dot(f.up));
     let beyond = lean.signum() * (lean.abs() - UPRIGHT_LEAN).max(0.0);
-    (f.up * beyond.cos() + f.front * beyond.sin(), f.left)
+    f.up * beyond.cos() + f.front * beyond.sin()
 }
 
 /// One leg's thigh, shin, foot and toes joints; `side` 0 is the person's left.
@@ -729,17 +729,17 @@ mod tests {
         let leaning = |deg: f32, aside: f32| {
             let a = deg.to_radians();
             let neck = chest + Vec3::new(aside, a.cos(), a.sin()) * 0.3;
-            upper_torso_frame(chest, neck, f)
+            upper_torso_up(chest, neck, f)
         };
-        // Upright, a little forward and off to one side: the body's own frame.
-        let (up, left) = leaning(10.0, 0.05);
-        assert!(up.abs_diff_eq(Vec3::Y, 1e-6) && left == Vec3::X, "{up}");
+        // Upright, a little forward and off to one side: the body's own up.
+        let up = leaning(10.0, 0.05);
+        assert!(up.abs_diff_eq(Vec3::Y, 1e-6), "{up}");
         // Bowed 60° forward: turned by the 45° beyond the upright lean.
-        let (up, _) = leaning(60.0, 0.0);
+        let up = leaning(60.0, 0.0);
         let turned = up.dot(Vec3::Y).acos().to_degrees();
         assert!((turned - 45.0).abs() < 0.5 && up.z > 0.0, "{turned} {up}");
         // Leaning back as far: turned back.
-        assert!(leaning(-60.0, 0.0).0.z < -0.6);
+        assert!(leaning(-60.0, 0.0).z < -0.6);
     }
 
     #[test]
