@@ -23,11 +23,7 @@ const SKIN: f32 = 1.5;
 /// raised knee the chain cut across: 0.20 (the knee 26 % of the height off).
 pub(super) fn bones_reach_the_body(rig: &Rig, body: &Body) -> Check {
     let h = rig.height.max(f32::MIN_POSITIVE);
-    let bones: Vec<[Vec3; 2]> = rig
-        .joints
-        .iter()
-        .map(|j| [body.frame.to_local(j.position), body.frame.to_local(j.tail)])
-        .collect();
+    let bones = local_bones(rig, body);
     let mut far: Vec<f32> = (0..body.grid.len())
         .into_par_iter()
         .filter(|&i| body.depth[i] > 0.0 && body.depth[i] <= SKIN)
@@ -81,9 +77,7 @@ pub(super) fn head_reaches_the_crown(rig: &Rig, body: &Body) -> Option<Check> {
     if up == Vec3::ZERO {
         return None;
     }
-    let bones: Vec<[Vec3; 2]> = (rig.joints.iter())
-        .map(|j| [local(j.position), local(j.tail)])
-        .collect();
+    let bones = local_bones(rig, body);
     let column = HEAD_COLUMN * h;
     let mut beyond: Vec<f32> = (0..body.grid.len())
         .into_par_iter()
@@ -109,6 +103,13 @@ pub(super) fn head_reaches_the_crown(rig: &Rig, body: &Body) -> Option<Check> {
             100.0 * value
         ),
     ))
+}
+
+/// Each joint's bone, head to tail, in the solid's frame (in the rig's joint order).
+fn local_bones(rig: &Rig, body: &Body) -> Vec<[Vec3; 2]> {
+    (rig.joints.iter())
+        .map(|j| [body.frame.to_local(j.position), body.frame.to_local(j.tail)])
+        .collect()
 }
 
 /// The index of the bone segment nearest `c`.
