@@ -1,15 +1,17 @@
 """Held-out sets of posed human meshes with joints carried over from a rest pose.
 
-    .venv/bin/python tools/posed.py MESHES OUT [--bin slicerig] [--prefix P]
+    .venv/bin/python tools/posed.py MESHES OUT [--bin slicerig] [--prefix P] [--per-person N]
     .venv/bin/python tools/posed.py --check-transfer
 
-MESHES is a folder of OFF meshes NAME<number>.off of the same people in many poses, each
-person's meshes (one NAME) sharing one triangulation: the TOSCA humans (david*, michael*,
-victoria*: cm, z up) or the SCAPE scans of one real person (mesh*: metres, x up). Both
+MESHES is a folder of OFF or PLY meshes NAME<number>.off|.ply of the same people in many
+poses, each person's meshes (one NAME, or with --per-person N each run of N numbers)
+sharing one triangulation: the TOSCA humans (david*, michael*, victoria*: cm, z up), the
+SCAPE scans of one real person (mesh*: metres, x up) or the FAUST registrations of ten
+real people in ten poses each (tr_reg_000..099.ply, --per-person 10: metres, y up). All
 are in public snapshots brought with the library's `fetch` and taken out with `git show`
-(TOSCA: NafieAmrani/becos-code, data/tosca-off; SCAPE:
-Batucan2601/Intrinsic-Symmetry-Curve-Generation-, Trilateral/Mesh/SCB/Data/SCAPE/Meshes);
-never commit them. Writes OUT/P<name>.obj for every mesh and, for every pose but each
+(TOSCA: NafieAmrani/becos-code, data/tosca-off; SCAPE and FAUST:
+Batucan2601/Intrinsic-Symmetry-Curve-Generation-, Trilateral/Mesh/SCB/Data/SCAPE/Meshes
+and Trilateral/Mesh/faust); never commit them. Writes OUT/P<name>.obj for every mesh and, for every pose but each
 person's rest pose (the lowest number: a T-pose or a standing pose), OUT/P<name>.
 joints.json in the layout of ../shared/data/humans, so tools/score_sets.py and
 ../shared/eval/score.py score the set.
@@ -56,6 +58,19 @@ def read_off(path):
         faces.append([int(x) for x in tok[k + 1:k + 1 + m]])
         k += 1 + m
     return v, faces
+
+
+def read_ply(path):
+    """A PLY mesh's vertices and faces in file order (trimesh, without merging)."""
+    import trimesh
+    m = trimesh.load(path, process=False, maintain_order=True)
+    if not hasattr(m, "faces"):
+        raise ValueError("%s: not a mesh" % path)
+    return np.asarray(m.vertices, float), m.faces.tolist()
+
+
+def read_mesh(path):
+    return read_ply(path) if path.endswith(".ply") else read_off(path)
 
 
 def write_obj(path, v, faces):
@@ -129,6 +144,8 @@ def main():
     ap.add_argument("--bin", default=os.path.join(ROOT, "target", "release", "slicerig"))
     ap.add_argument("--prefix", default="", help="put before every case name")
     ap.add_argument("--check-transfer", action="store_true")
+    ap.add_argument("--per-person", type=int, default=0, metavar="N",
+                    help="one person per N consecutive numbers of one NAME (FAUST: 10)")
     a = ap.parse_args()
     if a.check_transfer:
         check_transfer()
@@ -138,16 +155,19 @@ def main():
     os.makedirs(a.out, exist_ok=True)
     people = {}
     for f in sorted(os.listdir(a.meshes)):
-        m = re.fullmatch(r"([A-Za-z_]+)(\d+)\.off", f)
+        m = re.fullmatch(r"([A-Za-z_]+)(\d+)\.(off|ply)", f)
         if m:
-            people.setdefault(m.group(1), []).append(m.group(2))
+            person = m.group(1)
+            if a.per_person:
+                person += "p%d_" % (int(m.group(2)) // a.per_person)
+            people.setdefault(person, []).append((m.group(2), f))
     for person, poses in sorted(people.items()):
-        poses.sort(key=int)
+        poses.sort(key=lambda kf: int(kf[0]))
         verts = {}
-        for k in poses:
-            path = os.path.join(a.meshes, "%s%s.off" % (person, k))
+        for k, f in poses:
+            path = os.path.join(a.meshes, f)
             try:
-                v, faces = read_off(path)
+                v, faces = read_mesh(path)
             except ValueError as e:
                 print("skipped:", e)
                 continue

@@ -6,7 +6,7 @@ Runs ../shared/eval/score.py (rig with `--frame input --naming vrm`, no --allow-
 on data/humans (scan, cloud, mesh), data/rigged, and, where they exist under --sets
 (default /work/sets), the sets made by tools/variants.py (DIR/variants), tools/mhsets.py
 (DIR/poses, DIR/scanner/EFFECT; DIR/heldout with --heldout), tools/mhclothes.py (DIR/clothed) and
-tools/depthcam.py (DIR/depthcam) and tools/posed.py (DIR/tosca, DIR/scape) — then prints
+tools/depthcam.py (DIR/depthcam) and tools/posed.py (DIR/tosca, DIR/scape, DIR/faust) — then prints
 one row per set: cases, refused (exit 2),
 written with a joint more than 15 % of the height off (a silent failure: the worst bug),
 joint error median, PCK@5 and PCK@10 over the written rigs and over all cases (a refusal
@@ -45,6 +45,7 @@ def sets(base):
     yield "depthcam", os.path.join(base, "depthcam"), "scan"
     yield "tosca", os.path.join(base, "tosca"), "mesh"
     yield "scape", os.path.join(base, "scape"), "mesh"
+    yield "faust", os.path.join(base, "faust"), "mesh"
     for folder in ("scanner", "heldout_scanner"):
         scanner = os.path.join(base, folder)
         if os.path.isdir(scanner):

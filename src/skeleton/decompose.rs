@@ -711,7 +711,7 @@ pub(crate) fn skeletonize_named(
     let hmin = heights.iter().copied().fold(f32::INFINITY, f32::min);
     let hmax = heights.iter().copied().fold(f32::NEG_INFINITY, f32::max);
     let height = hmax - hmin;
-    let (front_l, front_confidence) = facing(&local_sk, up_l, height, grid, solid);
+    let (front_l, front_confidence) = facing(&local_sk, up_l, height, grid, solid, &stages.depth);
     refine::settle_neck(&mut local_sk, front_l, grid, solid, &stages.depth);
     laps.lap("up and front");
     let mut stages = stages;

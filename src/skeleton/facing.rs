@@ -18,6 +18,7 @@ pub(super) fn facing(
     height: f32,
     grid: &Grid,
     solid: &[bool],
+    depth: &[f32],
 ) -> (Vec3, f32) {
     let flat = |v: Vec3| v - up * v.dot(up);
     let pos = |i: usize| sk.nodes[i].position;
@@ -62,6 +63,9 @@ pub(super) fn facing(
     };
     let front_line = front_line_of(sk, up, height, torso_line, 6.0 * flatness);
     let mut vote = 0.0f32;
+    // The soles are read on the whole body: a peeled solid has lost them.
+    let body: Vec<bool> = depth.iter().map(|&d| d > 0.0).collect();
+    let floor = floor_of(grid, &body, up);
     for leg in &sk.legs {
         let pts: Vec<Vec3> = sk.chain_points(leg);
         let Some(&tip) = pts.last() else { continue };
@@ -69,6 +73,14 @@ pub(super) fn facing(
             vote += foot_vote(flat(tip - ankle), front_line, height);
             vote += knee_vote(&pts, ankle, front_line, height);
         }
+        let sole = Floor {
+            grid,
+            solid: &body,
+            up,
+            floor,
+            height,
+        };
+        vote += sole_vote(&pts, &sole, front_line);
     }
     let conf = ((vote.abs() / 2.0).min(1.0) * (2.0 * flatness).min(1.0)).clamp(0.0, 1.0);
     let front = if vote >= 0.0 { front_line } else { -front_line };
@@ -96,6 +108,65 @@ fn foot_vote(foot: Vec3, front_line: Vec3, height: f32) -> f32 {
     } else {
         along
     }
+}
+
+/// The solid's lowest height along `up`: the soles of feet that stand.
+fn floor_of(grid: &Grid, solid: &[bool], up: Vec3) -> f32 {
+    solid
+        .iter()
+        .enumerate()
+        .filter(|(_, &s)| s)
+        .map(|(i, _)| grid.centre(grid.cell(i)).dot(up))
+        .fold(f32::INFINITY, f32::min)
+}
+
+/// The body's solid and its floor, for [`sole_vote`].
+struct Floor<'a> {
+    grid: &'a Grid,
+    solid: &'a [bool],
+    up: Vec3,
+    floor: f32,
+    height: f32,
+}
+
+/// What a foot standing on the floor says of the front, from the solid rather than the
+/// chain (which often ends above the ankle): the sole reaches ahead of the shin's line
+/// (toes about a ninth of the height ahead of the ankle, the heel a fortieth behind).
+/// The shin is the leg chain's course from 4 % to 25 % of the height above the floor,
+/// standing within 20° of `up` (a floor read across an `up` tilted by a bow cuts the
+/// heels alone: a bowing body's shins lean 23–28° from it); it is carried down to the
+/// sole, and the sole's
+/// section there (the solid's cells in the lowest 3 % of the height, joined to it)
+/// votes by how far its middle lies ahead, ±2 at most. A foot off the floor (raised,
+/// kneeling) or a leg without a standing shin says nothing.
+fn sole_vote(leg: &[Vec3], f: &Floor, front_line: Vec3) -> f32 {
+    let above = |p: Vec3| p.dot(f.up) - f.floor;
+    let shin: Vec<Vec3> = leg
+        .iter()
+        .copied()
+        .filter(|&p| (0.04 * f.height..=0.25 * f.height).contains(&above(p)))
+        .collect();
+    let (Some(&lo), Some(&hi)) = (
+        shin.iter().min_by(|a, b| above(**a).total_cmp(&above(**b))),
+        shin.iter().max_by(|a, b| above(**a).total_cmp(&above(**b))),
+    ) else {
+        return 0.0;
+    };
+    let rise = above(hi) - above(lo);
+    let flat = |v: Vec3| v - f.up * v.dot(f.up);
+    if above(lo) > 0.12 * f.height || rise < 0.06 * f.height || flat(hi - lo).length() > 0.36 * rise
+    {
+        return 0.0;
+    }
+    let sole_h = 0.015 * f.height;
+    let at_sole = lo + (hi - lo) * ((sole_h - above(lo)) / rise);
+    let band = 0.03 * f.height;
+    let cells = refine::section_cells(f.grid, f.solid, at_sole, f.up, band, 0.15 * f.height);
+    if cells.len() < 4 {
+        return 0.0;
+    }
+    let mid = cells.iter().copied().sum::<Vec3>() / cells.len() as f32;
+    (flat(mid - at_sole).dot(front_line) / (0.015 * f.height)).clamp(-2.0, 2.0)
 }
 
 /// A bent knee points forward, whatever the pose: the chain's point farthest from the
@@ -205,5 +276,42 @@ mod tests {
         // Kneeling: from the knee, shin and foot 0.35 of the height back along the floor.
         assert!(foot_vote(-Vec3::Z * 0.35 * h, Vec3::Z, h) > 3.0);
         assert!(foot_vote(Vec3::Z * 0.35 * h, Vec3::Z, h) < -3.0);
+    }
+
+    /// A standing leg on a box foot: the shin a column of cells, the foot a slab on the
+    /// floor reaching 0.11 of the height ahead of it and 0.03 behind.
+    fn standing_foot() -> (Grid, Vec<bool>, Vec<Vec3>) {
+        let h = 1.0;
+        let grid = Grid::covering(Vec3::new(-0.2, 0.0, -0.2), Vec3::new(0.2, 0.5, 0.2), 0.01);
+        let solid: Vec<bool> = (0..grid.len())
+            .map(|i| {
+                let p = grid.centre(grid.cell(i));
+                let shin = p.x.abs() < 0.04 && p.z.abs() < 0.04;
+                let foot = p.y < 0.05 * h && p.x.abs() < 0.04 && (-0.03..0.11).contains(&p.z);
+                shin || foot
+            })
+            .collect();
+        let leg = (0..=20)
+            .map(|k| Vec3::new(0.0, 0.5 - 0.022 * k as f32, 0.0))
+            .collect();
+        (grid, solid, leg)
+    }
+
+    #[test]
+    fn a_standing_sole_votes_for_where_the_toes_reach_and_a_raised_foot_says_nothing() {
+        let (grid, solid, leg) = standing_foot();
+        let floor = floor_of(&grid, &solid, Vec3::Y);
+        let f = Floor {
+            grid: &grid,
+            solid: &solid,
+            up: Vec3::Y,
+            floor,
+            height: 1.0,
+        };
+        assert!(sole_vote(&leg, &f, Vec3::Z) > 1.5);
+        assert!(sole_vote(&leg, &f, -Vec3::Z) < -1.5);
+        // The same leg lifted: its chain ends a fifth of the height above the floor.
+        let raised: Vec<Vec3> = leg.iter().map(|p| *p + Vec3::Y * 0.2).collect();
+        assert_eq!(sole_vote(&raised, &f, Vec3::Z), 0.0);
     }
 }

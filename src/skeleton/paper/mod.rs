@@ -273,8 +273,14 @@ fn finish(points: &[Vec3], stages: Stages, local_sk: CurveSkeleton) -> SkeletonR
         (a.min(y), b.max(y))
     });
     let height = hi - lo;
-    let (front, confidence) =
-        crate::skeleton::facing::facing(&local_sk, Vec3::Y, height, &stages.grid, &stages.solid);
+    let (front, confidence) = crate::skeleton::facing::facing(
+        &local_sk,
+        Vec3::Y,
+        height,
+        &stages.grid,
+        &stages.solid,
+        &stages.depth,
+    );
     let facing = decompose::Facing {
         up: Vec3::Y,
         front,
