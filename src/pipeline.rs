@@ -279,7 +279,14 @@ fn assemble(
         depth: &sk.stages.depth,
     };
     let depth_at = |p: Vec3| body.depth_at(p);
-    let mut rig = rig::build_rig_in(&sk.skeleton, up, front, stature, Some(&depth_at));
+    let mut rig = rig::build_rig_in(
+        &sk.skeleton,
+        up,
+        front,
+        stature,
+        Some(&depth_at),
+        sk.reading.legs_through_the_skirt,
+    );
     // Joints placed by proportion along a limb's axis can overshoot on a shape that is
     // barely human; no joint of a person lies outside the scan's bounds.
     let (lo, hi) = crate::skeleton::normalize::oriented_bounds(&geometry.positions);

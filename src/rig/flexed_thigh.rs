@@ -40,6 +40,101 @@ pub(crate) fn flexed_thigh(
     depth_at: &dyn Fn(Vec3) -> f32,
 ) -> Option<FlexedThigh> {
     let knee = pl.at(s_knee);
+    let axis = thigh_axis(pl, s_knee, h, depth_at)?;
+    let u = axis.u;
+    let flexed =
+        u.dot(trunk_up) < 45f32.to_radians().cos() && u.dot(back) >= 45f32.to_radians().cos();
+    if !flexed {
+        return None;
+    }
+    let hip = axis.leaves(u, h, depth_at)? - u * axis.radius;
+    // A knee more than 8 % of the height from the chain's bend stays at the bend: the
+    // axis ran on through something touching the knee's front (a hand on it).
+    let front = axis.knee_front(h, depth_at)?;
+    let knee_on_axis = if (front - knee).length() <= 0.08 * h {
+        front
+    } else {
+        knee
+    };
+    (0.15 * h..=0.32 * h)
+        .contains(&(hip - knee).length())
+        .then_some(FlexedThigh {
+            hip,
+            knee: knee_on_axis,
+        })
+}
+
+/// The knee of a leg folded hard, the shin turned back along the thigh (a foot set on
+/// the other knee, a tree pose; squatting): the chain cuts across the fold, 8–12 % of the
+/// height inside the knee on FAUST's tree poses, and the bend of the chain is no joint.
+/// The knee lies on the thigh's axis ([`thigh_axis`]), `KNEE_IN` thigh depths inside
+/// where the axis leaves the knee's front, as for a flexed thigh. Taken where the thigh's
+/// axis and the shin's line (the chain 4–12 % of the height below the knee) make less than
+/// `FOLDED` degrees, and the knee so found lies within 12 % of the height of the chain's.
+pub(crate) fn folded_knee(
+    pl: &Polyline,
+    s_knee: f32,
+    h: f32,
+    depth_at: &dyn Fn(Vec3) -> f32,
+) -> Option<Vec3> {
+    let (lo, hi) = (s_knee - 0.12 * h, s_knee - 0.04 * h);
+    if lo < 0.0 {
+        return None;
+    }
+    let axis = thigh_axis(pl, s_knee, h, depth_at)?;
+    let (_, shin) = pl.line_through((0..=8).map(|k| lo + (hi - lo) * k as f32 / 8.0))?;
+    let down_shin = pl.at(lo) - pl.at(hi);
+    let shin = shin * shin.dot(down_shin).signum();
+    let angle = axis.u.dot(shin).clamp(-1.0, 1.0).acos().to_degrees();
+    if angle >= FOLDED {
+        return None;
+    }
+    // A thigh thinner than any (a sparse scan's shallow solid, an arm read as a leg)
+    // gives no axis to trust: 0.049–0.067 of the height on the tree poses here, 0.014
+    // and 0.023 where the knee so moved went 5–11 % off.
+    if axis.radius < MIN_THIGH_DEPTH * h {
+        return None;
+    }
+    let knee = axis.knee_front(h, depth_at)?;
+    ((knee - pl.at(s_knee)).length() <= 0.12 * h).then_some(knee)
+}
+
+/// The thinnest thigh (its axis's depth, as a share of the height) a folded knee is
+/// read from.
+const MIN_THIGH_DEPTH: f32 = 0.035;
+
+/// The widest angle between a thigh's axis and its shin that counts as folded, in
+/// degrees: a straight leg makes 180, a seated one about 90, FAUST's tree poses 35–60.
+const FOLDED: f32 = 70.0;
+
+/// A thigh's axis: through the deepest points of the thigh's sections 4–12 % of the
+/// height above the knee at arc `s_knee` (the chain itself bows towards a fold), `u`
+/// pointing to the hip, with the thigh's depth there.
+struct ThighAxis {
+    mean: Vec3,
+    u: Vec3,
+    radius: f32,
+}
+
+impl ThighAxis {
+    /// Where the axis, from its middle along `dir`, first leaves the body.
+    fn leaves(&self, dir: Vec3, h: f32, depth_at: &dyn Fn(Vec3) -> f32) -> Option<Vec3> {
+        (1..=200)
+            .map(|k| self.mean + dir * (k as f32 * 0.003 * h))
+            .find(|&p| depth_at(p) <= 0.0)
+    }
+    /// The knee on the axis: `KNEE_IN` thigh depths inside where it leaves the knee.
+    fn knee_front(&self, h: f32, depth_at: &dyn Fn(Vec3) -> f32) -> Option<Vec3> {
+        Some(self.leaves(-self.u, h, depth_at)? + self.u * (KNEE_IN * self.radius))
+    }
+}
+
+fn thigh_axis(
+    pl: &Polyline,
+    s_knee: f32,
+    h: f32,
+    depth_at: &dyn Fn(Vec3) -> f32,
+) -> Option<ThighAxis> {
     let (lo, hi) = (s_knee + 0.04 * h, s_knee + 0.12 * h);
     if hi > pl.length() {
         return None;
@@ -56,34 +151,17 @@ pub(crate) fn flexed_thigh(
     }
     let fit = crate::skeleton::normalize::pca(&centres);
     let u = fit.axes[0] * fit.axes[0].dot(chain_dir).signum();
-    let flexed =
-        u.dot(trunk_up) < 45f32.to_radians().cos() && u.dot(back) >= 45f32.to_radians().cos();
-    if !flexed || !u.is_finite() {
+    if !u.is_finite() {
         return None;
     }
     let mut radii: Vec<f32> = centres.iter().map(|&c| depth_at(c)).collect();
     radii.sort_by(f32::total_cmp);
     let radius = radii[radii.len() / 2];
-    let leaves = |dir: Vec3| {
-        (1..=200)
-            .map(|k| fit.mean + dir * (k as f32 * 0.003 * h))
-            .find(|&p| depth_at(p) <= 0.0)
-    };
-    let hip = leaves(u)? - u * radius;
-    // A knee more than 8 % of the height from the chain's bend stays at the bend: the
-    // axis ran on through something touching the knee's front (a hand on it).
-    let front = leaves(-u)? + u * (KNEE_IN * radius);
-    let knee_on_axis = if (front - knee).length() <= 0.08 * h {
-        front
-    } else {
-        knee
-    };
-    (radius > 0.0 && (0.15 * h..=0.32 * h).contains(&(hip - knee).length())).then_some(
-        FlexedThigh {
-            hip,
-            knee: knee_on_axis,
-        },
-    )
+    (radius > 0.0).then_some(ThighAxis {
+        mean: fit.mean,
+        u,
+        radius,
+    })
 }
 
 /// The middle of the deepest part of the body's section through `p` square to `u`,
@@ -202,5 +280,33 @@ mod tests {
             )
         };
         assert!(flexed_thigh(&side, 0.0, Vec3::Y, -Vec3::Z, 1.0, &tree).is_none());
+    }
+
+    #[test]
+    fn a_folded_knee_lies_out_at_the_fold_not_on_the_chain_across_it() {
+        let v = Vec3::new;
+        // A tree pose's raised leg: the thigh out to the side and down to the knee, the
+        // shin folded back (45°) to the foot on the other knee.
+        let (hip, knee, ankle) = (v(0.1, 0.9, 0.0), v(0.5, 0.65, 0.0), v(0.15, 0.45, 0.0));
+        let body = |p: Vec3| capsules(p, &[(hip, knee, 0.07), (knee, ankle, 0.05)]);
+        // The chain cuts across the fold, 8 cm inside the knee.
+        let inside =
+            knee + ((hip - knee).normalize() + (ankle - knee).normalize()).normalize() * 0.08;
+        let pts: Vec<Vec3> = (0..=10)
+            .map(|k| ankle.lerp(inside, k as f32 / 10.0))
+            .chain((1..=10).map(|k| inside.lerp(hip, k as f32 / 10.0)))
+            .collect();
+        let pl = Polyline::new(pts);
+        let s_knee = pl.arc_at_nearest_vertex(inside).unwrap_or(0.0);
+        let found = folded_knee(&pl, s_knee, 1.7, &body).expect("a folded knee");
+        assert!(found.distance(knee) < 0.04, "{found} for {knee}");
+        // The same chain straightened: a leg that is not folded keeps its chain's knee.
+        let straight = Polyline::new(
+            (0..=20)
+                .map(|k| v(0.1, 0.9 - 0.045 * k as f32, 0.0))
+                .collect(),
+        );
+        let column = |p: Vec3| capsules(p, &[(v(0.1, 0.9, 0.0), v(0.1, 0.0, 0.0), 0.07)]);
+        assert!(folded_knee(&straight, 0.45, 1.7, &column).is_none());
     }
 }

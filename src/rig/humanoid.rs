@@ -6,7 +6,7 @@
 //! distances as fractions of standing height, measured along the limb from its
 //! extremity, so they hold in any pose).
 
-use super::flexed_thigh::flexed_thigh;
+use super::flexed_thigh::{flexed_thigh, folded_knee};
 use super::joints::{link_parents, Bone, Joint, Rig};
 use super::polyline::{chain_polyline, closest_on, Polyline};
 use crate::skeleton::graph::{Chain, CurveSkeleton};
@@ -105,17 +105,21 @@ struct Limb {
 /// Builds the rig from a curve skeleton. `up` and `front` are unit vectors in the
 /// skeleton's frame; `height` the standing height (see [`super::stature`]).
 pub fn build_rig(sk: &CurveSkeleton, up: Vec3, front: Vec3, height: f32) -> Rig {
-    build_rig_in(sk, up, front, height, None)
+    build_rig_in(sk, up, front, height, None, false)
 }
 
 /// [`build_rig`] with the body's depth at a point (input units, 0 outside), which
-/// places the hip and knee joints of flexed thighs ([`super::flexed_thigh`]).
+/// places the hip and knee joints of flexed thighs and the knees of folded legs
+/// ([`super::flexed_thigh`]). `legs_traced` says the leg chains were traced through
+/// something that hides the legs (a skirt): their bends are not the legs', and no knee
+/// is taken as folded.
 pub fn build_rig_in(
     sk: &CurveSkeleton,
     up: Vec3,
     front: Vec3,
     height: f32,
     body: Option<&dyn Fn(Vec3) -> f32>,
+    legs_traced: bool,
 ) -> Rig {
     use proportion as p;
     let f = Frame {
@@ -153,9 +157,22 @@ pub fn build_rig_in(
             flexed_thigh(&plr, lgr.s_mid, trunk_up, -f.front, f.h, depth_at),
         ]
     });
-    for (leg, thigh) in [(&mut lgl, thighs[0]), (&mut lgr, thighs[1])] {
+    let folded = body
+        .filter(|_| !legs_traced)
+        .map_or([None, None], |depth_at| {
+            [
+                folded_knee(&pll, lgl.s_mid, f.h, depth_at),
+                folded_knee(&plr, lgr.s_mid, f.h, depth_at),
+            ]
+        });
+    for ((leg, thigh), knee) in [(&mut lgl, thighs[0]), (&mut lgr, thighs[1])]
+        .into_iter()
+        .zip(folded)
+    {
         if let Some(t) = thigh {
             leg.mid = t.knee;
+        } else if let Some(k) = knee {
+            leg.mid = k;
         }
     }
     let flexed = thighs.map(|t| t.map(|t| t.hip));
