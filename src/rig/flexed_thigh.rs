@@ -70,7 +70,8 @@ pub(crate) fn flexed_thigh(
 /// The knee lies on the thigh's axis ([`thigh_axis`]), `KNEE_IN` thigh depths inside
 /// where the axis leaves the knee's front, as for a flexed thigh. Taken where the thigh's
 /// axis and the shin's line (the chain 4–12 % of the height below the knee) make less than
-/// `FOLDED` degrees, and the knee so found lies within 12 % of the height of the chain's.
+/// `FOLDED` degrees (or the chain itself folds that sharply near the knee's arc), and
+/// the knee so found lies within 15 % of the height of the chain's.
 pub(crate) fn folded_knee(
     pl: &Polyline,
     s_knee: f32,
@@ -85,7 +86,20 @@ pub(crate) fn folded_knee(
     let (_, shin) = pl.line_through((0..=8).map(|k| lo + (hi - lo) * k as f32 / 8.0))?;
     let down_shin = pl.at(lo) - pl.at(hi);
     let shin = shin * shin.dot(down_shin).signum();
-    let angle = axis.u.dot(shin).clamp(-1.0, 1.0).acos().to_degrees();
+    // The fold is also looked for on the chain itself, within 8 % of the height of the
+    // knee's arc: a knee read by a shin's length along a chain that cuts the fold lands
+    // up the thigh, where the thigh's axis and the line below it are nearly straight
+    // (92° on a FAUST tree pose whose chain folds by 46° 4 % of the height lower).
+    let sharpest = (-4..=4)
+        .filter_map(|k| chain_fold(pl, s_knee + 0.02 * h * k as f32, h))
+        .fold(f32::INFINITY, f32::min);
+    let angle = axis
+        .u
+        .dot(shin)
+        .clamp(-1.0, 1.0)
+        .acos()
+        .to_degrees()
+        .min(sharpest);
     if angle >= FOLDED {
         return None;
     }
@@ -96,7 +110,22 @@ pub(crate) fn folded_knee(
         return None;
     }
     let knee = axis.knee_front(h, depth_at)?;
-    ((knee - pl.at(s_knee)).length() <= 0.12 * h).then_some(knee)
+    ((knee - pl.at(s_knee)).length() <= 0.15 * h).then_some(knee)
+}
+
+/// The angle in degrees between the chain's course 4–12 % of the height either side of
+/// arc `s` (180 straight), or none where a side runs off the chain.
+fn chain_fold(pl: &Polyline, s: f32, h: f32) -> Option<f32> {
+    let side = |a: f32, b: f32| {
+        if a.min(b) < 0.0 || a.max(b) > pl.length() {
+            return None;
+        }
+        let (_, d) = pl.line_through((0..=8).map(|k| a + (b - a) * k as f32 / 8.0))?;
+        Some(d * d.dot(pl.at(b) - pl.at(a)).signum())
+    };
+    let up = side(s + 0.04 * h, s + 0.12 * h)?;
+    let down = side(s - 0.04 * h, s - 0.12 * h)?;
+    Some(up.dot(down).clamp(-1.0, 1.0).acos().to_degrees())
 }
 
 /// The thinnest thigh (its axis's depth, as a share of the height) a folded knee is
@@ -286,8 +315,8 @@ mod tests {
     fn a_folded_knee_lies_out_at_the_fold_not_on_the_chain_across_it() {
         let v = Vec3::new;
         // A tree pose's raised leg: the thigh out to the side and down to the knee, the
-        // shin folded back (45°) to the foot on the other knee.
-        let (hip, knee, ankle) = (v(0.1, 0.9, 0.0), v(0.5, 0.65, 0.0), v(0.15, 0.45, 0.0));
+        // shin folded back (48°) to the foot on the other knee.
+        let (hip, knee, ankle) = (v(0.1, 0.9, 0.0), v(0.5, 0.65, 0.0), v(0.15, 0.55, 0.0));
         let body = |p: Vec3| capsules(p, &[(hip, knee, 0.07), (knee, ankle, 0.05)]);
         // The chain cuts across the fold, 8 cm inside the knee.
         let inside =
@@ -300,6 +329,9 @@ mod tests {
         let s_knee = pl.arc_at_nearest_vertex(inside).unwrap_or(0.0);
         let found = folded_knee(&pl, s_knee, 1.7, &body).expect("a folded knee");
         assert!(found.distance(knee) < 0.04, "{found} for {knee}");
+        // A knee first read 6 % of the height up the thigh finds the fold all the same.
+        let late = folded_knee(&pl, s_knee + 0.06 * 1.7, 1.7, &body).expect("a folded knee");
+        assert!(late.distance(knee) < 0.04, "{late} for {knee}");
         // The same chain straightened: a leg that is not folded keeps its chain's knee.
         let straight = Polyline::new(
             (0..=20)
