@@ -65,7 +65,13 @@ pub(super) fn facing(
     let mut vote = 0.0f32;
     // The soles are read on the whole body: a peeled solid has lost them.
     let body: Vec<bool> = depth.iter().map(|&d| d > 0.0).collect();
-    let floor = floor_of(grid, &body, up);
+    let sole = Floor {
+        grid,
+        solid: &body,
+        up,
+        floor: floor_of(grid, &body, up),
+        height,
+    };
     for leg in &sk.legs {
         let pts: Vec<Vec3> = sk.chain_points(leg);
         let Some(&tip) = pts.last() else { continue };
@@ -73,13 +79,6 @@ pub(super) fn facing(
             vote += foot_vote(flat(tip - ankle), front_line, height);
             vote += knee_vote(&pts, ankle, front_line, height);
         }
-        let sole = Floor {
-            grid,
-            solid: &body,
-            up,
-            floor,
-            height,
-        };
         vote += sole_vote(&pts, &sole, front_line);
     }
     let conf = ((vote.abs() / 2.0).min(1.0) * (2.0 * flatness).min(1.0)).clamp(0.0, 1.0);
@@ -135,9 +134,8 @@ struct Floor<'a> {
 /// The shin is the leg chain's course from 4 % to 25 % of the height above the floor,
 /// standing within 20° of `up` (a floor read across an `up` tilted by a bow cuts the
 /// heels alone: a bowing body's shins lean 23–28° from it); it is carried down to the
-/// sole, and the sole's
-/// section there (the solid's cells in the lowest 3 % of the height, joined to it)
-/// votes by how far its middle lies ahead, ±2 at most. A foot off the floor (raised,
+/// sole, and the sole's section there (the solid's cells in the lowest 3 % of the
+/// height, joined to it) votes by how far its middle lies ahead, ±2 at most. A foot off the floor (raised,
 /// kneeling) or a leg without a standing shin says nothing.
 fn sole_vote(leg: &[Vec3], f: &Floor, front_line: Vec3) -> f32 {
     let above = |p: Vec3| p.dot(f.up) - f.floor;
