@@ -17,6 +17,28 @@ pub(crate) struct FlexedThigh {
     pub knee: Vec3,
 }
 
+/// What a leg's thigh axis ([`thigh_axis`], read once for both rules) gives: the hip and
+/// knee of a thigh flexed forward ([`flexed_thigh`]), else, when `fold` allows it, the
+/// knee of a leg folded hard ([`folded_knee`]).
+pub(crate) fn thigh_joints(
+    pl: &Polyline,
+    s_knee: f32,
+    trunk_up: Vec3,
+    back: Vec3,
+    h: f32,
+    depth_at: &dyn Fn(Vec3) -> f32,
+    fold: bool,
+) -> (Option<FlexedThigh>, Option<Vec3>) {
+    let Some(axis) = thigh_axis(pl, s_knee, h, depth_at) else {
+        return (None, None);
+    };
+    let flexed = flexed_thigh(pl, s_knee, &axis, trunk_up, back, h, depth_at);
+    let folded = (flexed.is_none() && fold)
+        .then(|| folded_knee(pl, s_knee, &axis, h, depth_at))
+        .flatten();
+    (flexed, folded)
+}
+
 /// The hip joint of a thigh flexed forward against the trunk (seated, a knee raised), or
 /// none for any other thigh. The slices through a flexed hip take in the thigh's root,
 /// and the chain's junction, pulled into the fold, lies in front of and above the joint
@@ -31,16 +53,16 @@ pub(crate) struct FlexedThigh {
 /// inside it, 2–6 % of the height behind and below the joint (a knee that would move
 /// more than 8 % stays). `pl` runs from the leg's
 /// tip, `s_knee` is the knee's arc on it, `depth_at` gives the depth inside the body.
-pub(crate) fn flexed_thigh(
+fn flexed_thigh(
     pl: &Polyline,
     s_knee: f32,
+    axis: &ThighAxis,
     trunk_up: Vec3,
     back: Vec3,
     h: f32,
     depth_at: &dyn Fn(Vec3) -> f32,
 ) -> Option<FlexedThigh> {
     let knee = pl.at(s_knee);
-    let axis = thigh_axis(pl, s_knee, h, depth_at)?;
     let u = axis.u;
     let flexed =
         u.dot(trunk_up) < 45f32.to_radians().cos() && u.dot(back) >= 45f32.to_radians().cos();
@@ -72,20 +94,15 @@ pub(crate) fn flexed_thigh(
 /// axis and the shin's line (the chain 4–12 % of the height below the knee) make less than
 /// `FOLDED` degrees (or the chain itself folds that sharply near the knee's arc), and
 /// the knee so found lies within 15 % of the height of the chain's.
-pub(crate) fn folded_knee(
+fn folded_knee(
     pl: &Polyline,
     s_knee: f32,
+    axis: &ThighAxis,
     h: f32,
     depth_at: &dyn Fn(Vec3) -> f32,
 ) -> Option<Vec3> {
-    let (lo, hi) = (s_knee - 0.12 * h, s_knee - 0.04 * h);
-    if lo < 0.0 {
-        return None;
-    }
-    let axis = thigh_axis(pl, s_knee, h, depth_at)?;
-    let (_, shin) = pl.line_through((0..=8).map(|k| lo + (hi - lo) * k as f32 / 8.0))?;
-    let down_shin = pl.at(lo) - pl.at(hi);
-    let shin = shin * shin.dot(down_shin).signum();
+    // Down the shin, from the knee's side (the line fitted from the ankle up, turned).
+    let shin = -course(pl, s_knee - 0.12 * h, s_knee - 0.04 * h)?;
     // The fold is also looked for on the chain itself, within 8 % of the height of the
     // knee's arc: a knee read by a shin's length along a chain that cuts the fold lands
     // up the thigh, where the thigh's axis and the line below it are nearly straight
@@ -116,16 +133,19 @@ pub(crate) fn folded_knee(
 /// The angle in degrees between the chain's course 4–12 % of the height either side of
 /// arc `s` (180 straight), or none where a side runs off the chain.
 fn chain_fold(pl: &Polyline, s: f32, h: f32) -> Option<f32> {
-    let side = |a: f32, b: f32| {
-        if a.min(b) < 0.0 || a.max(b) > pl.length() {
-            return None;
-        }
-        let (_, d) = pl.line_through((0..=8).map(|k| a + (b - a) * k as f32 / 8.0))?;
-        Some(d * d.dot(pl.at(b) - pl.at(a)).signum())
-    };
-    let up = side(s + 0.04 * h, s + 0.12 * h)?;
-    let down = side(s - 0.04 * h, s - 0.12 * h)?;
+    let up = course(pl, s + 0.04 * h, s + 0.12 * h)?;
+    let down = course(pl, s - 0.04 * h, s - 0.12 * h)?;
     Some(up.dot(down).clamp(-1.0, 1.0).acos().to_degrees())
+}
+
+/// The chain's direction from arc `a` towards arc `b`: the line fitted to nine points
+/// between them, or none where either runs off the chain.
+fn course(pl: &Polyline, a: f32, b: f32) -> Option<Vec3> {
+    if a.min(b) < 0.0 || a.max(b) > pl.length() {
+        return None;
+    }
+    let (_, d) = pl.line_through((0..=8).map(|k| a + (b - a) * k as f32 / 8.0))?;
+    Some(d * d.dot(pl.at(b) - pl.at(a)).signum())
 }
 
 /// The thinnest thigh (its axis's depth, as a share of the height) a folded knee is
@@ -165,13 +185,8 @@ fn thigh_axis(
     depth_at: &dyn Fn(Vec3) -> f32,
 ) -> Option<ThighAxis> {
     let (lo, hi) = (s_knee + 0.04 * h, s_knee + 0.12 * h);
-    if hi > pl.length() {
-        return None;
-    }
+    let chain_dir = course(pl, lo, hi)?;
     let arcs = || (0..=8).map(move |k| lo + (hi - lo) * k as f32 / 8.0);
-    let (_, chain_dir) = pl.line_through(arcs())?;
-    let towards_hip = pl.at(hi) - pl.at(lo);
-    let chain_dir = chain_dir * chain_dir.dot(towards_hip).signum();
     let centres: Vec<Vec3> = arcs()
         .filter_map(|s| deepest_in_section(pl.at(s), chain_dir, 0.07 * h, depth_at))
         .collect();
@@ -260,7 +275,7 @@ mod tests {
         }));
         let pl = Polyline::new(pts);
         let s_knee = pl.arc_at_nearest_vertex(v(0.1, 0.0, 0.45)).unwrap_or(0.0);
-        let thigh = flexed_thigh(&pl, s_knee, Vec3::Y, -Vec3::Z, 1.8, &seated);
+        let (thigh, _) = thigh_joints(&pl, s_knee, Vec3::Y, -Vec3::Z, 1.8, &seated, true);
         let FlexedThigh { hip, knee } = thigh.expect("a flexed thigh");
         // On the thigh's axis (x = 0.1, y = 0), a thigh's depth in from its rear end.
         assert!((hip.x - 0.1).abs() < 0.015 && hip.y.abs() < 0.015, "{hip}");
@@ -292,7 +307,11 @@ mod tests {
                 .map(|k| v(0.1, 0.5 + 0.05 * k as f32, 0.0))
                 .collect(),
         );
-        assert!(flexed_thigh(&pl, 0.0, Vec3::Y, -Vec3::Z, 1.0, &standing).is_none());
+        assert!(
+            thigh_joints(&pl, 0.0, Vec3::Y, -Vec3::Z, 1.0, &standing, true)
+                .0
+                .is_none()
+        );
         // Nor a thigh raised sideways (a tree pose): its axis does not point back.
         let side = Polyline::new(
             (0..=10)
@@ -308,7 +327,11 @@ mod tests {
                 ],
             )
         };
-        assert!(flexed_thigh(&side, 0.0, Vec3::Y, -Vec3::Z, 1.0, &tree).is_none());
+        assert!(
+            thigh_joints(&side, 0.0, Vec3::Y, -Vec3::Z, 1.0, &tree, true)
+                .0
+                .is_none()
+        );
     }
 
     #[test]
@@ -327,10 +350,14 @@ mod tests {
             .collect();
         let pl = Polyline::new(pts);
         let s_knee = pl.arc_at_nearest_vertex(inside).unwrap_or(0.0);
-        let found = folded_knee(&pl, s_knee, 1.7, &body).expect("a folded knee");
+        // The thigh points up and out, not back: no flexed thigh, so the fold is read.
+        let folded = |s: f32, body: &dyn Fn(Vec3) -> f32, pl: &Polyline| {
+            thigh_joints(pl, s, Vec3::Y, -Vec3::Z, 1.7, body, true).1
+        };
+        let found = folded(s_knee, &body, &pl).expect("a folded knee");
         assert!(found.distance(knee) < 0.04, "{found} for {knee}");
         // A knee first read 6 % of the height up the thigh finds the fold all the same.
-        let late = folded_knee(&pl, s_knee + 0.06 * 1.7, 1.7, &body).expect("a folded knee");
+        let late = folded(s_knee + 0.06 * 1.7, &body, &pl).expect("a folded knee");
         assert!(late.distance(knee) < 0.04, "{late} for {knee}");
         // The same chain straightened: a leg that is not folded keeps its chain's knee.
         let straight = Polyline::new(
@@ -339,6 +366,6 @@ mod tests {
                 .collect(),
         );
         let column = |p: Vec3| capsules(p, &[(v(0.1, 0.9, 0.0), v(0.1, 0.0, 0.0), 0.07)]);
-        assert!(folded_knee(&straight, 0.45, 1.7, &column).is_none());
+        assert!(folded(0.45, &column, &straight).is_none());
     }
 }

@@ -6,7 +6,7 @@
 //! distances as fractions of standing height, measured along the limb from its
 //! extremity, so they hold in any pose).
 
-use super::flexed_thigh::{flexed_thigh, folded_knee};
+use super::flexed_thigh::thigh_joints;
 use super::joints::{link_parents, Bone, Joint, Rig};
 use super::polyline::{chain_polyline, closest_on, Polyline};
 use crate::skeleton::graph::{Chain, CurveSkeleton};
@@ -151,30 +151,16 @@ pub fn build_rig_in(
         read_limb(&plr, &LEG, f.h),
     );
     let trunk_up = (neck - torso.at(0.0)).normalize_or(f.up);
-    let thighs = body.map_or([None, None], |depth_at| {
-        [
-            flexed_thigh(&pll, lgl.s_mid, trunk_up, -f.front, f.h, depth_at),
-            flexed_thigh(&plr, lgr.s_mid, trunk_up, -f.front, f.h, depth_at),
-        ]
+    let joints = body.map_or([(None, None); 2], |depth_at| {
+        [(&pll, lgl.s_mid), (&plr, lgr.s_mid)]
+            .map(|(pl, s)| thigh_joints(pl, s, trunk_up, -f.front, f.h, depth_at, !legs_traced))
     });
-    let folded = body
-        .filter(|_| !legs_traced)
-        .map_or([None, None], |depth_at| {
-            [
-                folded_knee(&pll, lgl.s_mid, f.h, depth_at),
-                folded_knee(&plr, lgr.s_mid, f.h, depth_at),
-            ]
-        });
-    for ((leg, thigh), knee) in [(&mut lgl, thighs[0]), (&mut lgr, thighs[1])]
-        .into_iter()
-        .zip(folded)
-    {
-        if let Some(t) = thigh {
-            leg.mid = t.knee;
-        } else if let Some(k) = knee {
-            leg.mid = k;
+    for (leg, (thigh, folded)) in [&mut lgl, &mut lgr].into_iter().zip(joints) {
+        if let Some(knee) = thigh.map(|t| t.knee).or(folded) {
+            leg.mid = knee;
         }
     }
+    let thighs = joints.map(|j| j.0);
     let flexed = thighs.map(|t| t.map(|t| t.hip));
     // The spine runs behind the torso's centre line, and the hip joints with it: the
     // centre line moved back by SPINE_BACK of the height. The neck and the skull base

@@ -135,8 +135,8 @@ struct Floor<'a> {
 /// standing within 20° of `up` (a floor read across an `up` tilted by a bow cuts the
 /// heels alone: a bowing body's shins lean 23–28° from it); it is carried down to the
 /// sole, and the sole's section there (the solid's cells in the lowest 3 % of the
-/// height, joined to it) votes by how far its middle lies ahead, ±2 at most. A foot off the floor (raised,
-/// kneeling) or a leg without a standing shin says nothing.
+/// height, joined to it) votes by how far its middle lies ahead, ±2 at most. A foot off
+/// the floor (raised, kneeling) or a leg without a standing shin says nothing.
 fn sole_vote(leg: &[Vec3], f: &Floor, front_line: Vec3) -> f32 {
     let above = |p: Vec3| p.dot(f.up) - f.floor;
     let shin: Vec<Vec3> = leg
